@@ -1,0 +1,183 @@
+//! Critic evaluation on the `M·N` single-coordinate variants `{c_n, ã}_m` of a base action.
+//!
+//! The decomposed losses (eqs. 24, 30, 33) need `Q(s, {c_n, ã}_m)` for every state, dimension `m`
+//! and bin `n`: `B·M·N` critic rows. They share almost everything. With the first layer
+//! `W = [W_s W_a]`, the pre-activation of variant `(m, n)` is
+//!
+//! ```text
+//! z₀(s, {c_n, ã}_m) = W_s s + W_a ã + b  +  W_a[:, m] (c_n − ã_m)
+//! ```
+//!
+//! so the state part is computed once per state, each variant is that column plus a rank-one
+//! correction, and only the remaining layers run over all `B·M·N` columns, in chunks that stay in cache.
+
+use super::mlp::{copy_to_column_major, Mlp};
+use crate::real::Real;
+use faer::{MatRef, Par};
+
+/// Reusable buffers of [`critic_on_coordinate_variants`].
+#[derive(Clone, Debug, Default)]
+pub struct VariantScratch<T: Real = f32> {
+    input: Vec<T>,
+    base_pre: Vec<T>,
+    action_cols: Vec<T>,
+    a: Vec<T>,
+    b: Vec<T>,
+}
+
+impl<T: Real> VariantScratch<T> {
+    /// Empty scratch; grows on first use.
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
+
+/// Columns per chunk of the variant evaluation: large enough for efficient products, small
+/// enough that a chunk's hidden activations stay in the L2/L3 cache.
+const CHUNK_COLUMNS: usize = 2048;
+
+/// Writes `out[b·M·N + m·N + n] = Q(s_b, {bins[n], ã_b}_m)` for a critic on `[s; a]`.
+///
+/// `states` is `S × B`, `base_actions` is `M × B`, and the critic must have input `S + M` and output 1.
+///
+/// # Panics
+/// If the shapes disagree.
+#[track_caller]
+pub fn critic_on_coordinate_variants<T: Real>(
+    critic: &Mlp<T>,
+    states: MatRef<'_, T>,
+    base_actions: MatRef<'_, T>,
+    bins: &[T],
+    out: &mut [T],
+    scratch: &mut VariantScratch<T>,
+    par: Par,
+) {
+    let (s_dim, batch) = (states.nrows(), states.ncols());
+    let (m_dim, n_bins) = (base_actions.nrows(), bins.len());
+    check_shapes(critic, states, base_actions, bins, out);
+    let h1 = critic.sizes()[1];
+    let per_state = m_dim * n_bins;
+
+    // State-and-base-action pre-activation, once per state.
+    let in_dim = s_dim + m_dim;
+    scratch.input.resize(in_dim * batch, T::zero_impl());
+    for j in 0..batch {
+        let col = &mut scratch.input[j * in_dim..(j + 1) * in_dim];
+        for i in 0..s_dim {
+            col[i] = states[(i, j)];
+        }
+        for i in 0..m_dim {
+            col[s_dim + i] = base_actions[(i, j)];
+        }
+    }
+    scratch.base_pre.resize(h1 * batch, T::zero_impl());
+    critic.apply_layer(0, &scratch.input, batch, &mut scratch.base_pre, false, par);
+
+    // W_a's columns, contiguous.
+    scratch.action_cols.resize(h1 * m_dim, T::zero_impl());
+    let w0 = critic.weight(0);
+    for m in 0..m_dim {
+        for o in 0..h1 {
+            scratch.action_cols[m * h1 + o] = w0[(o, s_dim + m)];
+        }
+    }
+
+    let states_per_chunk = (CHUNK_COLUMNS / per_state).max(1);
+    let hidden = critic.hidden_activation();
+    let first_act = if critic.num_layers() == 1 { critic.output_activation() } else { hidden };
+    let mut start = 0;
+    while start < batch {
+        let end = (start + states_per_chunk).min(batch);
+        let cols = (end - start) * per_state;
+        scratch.a.resize(h1 * cols, T::zero_impl());
+        // Rank-one corrections of the shared pre-activation.
+        let mut c = 0;
+        for j in start..end {
+            let base = &scratch.base_pre[j * h1..(j + 1) * h1];
+            for m in 0..m_dim {
+                let wa = &scratch.action_cols[m * h1..(m + 1) * h1];
+                let am = scratch.input[j * in_dim + s_dim + m];
+                for &bin in bins {
+                    let shift = bin - am;
+                    let dst = &mut scratch.a[c * h1..(c + 1) * h1];
+                    for ((d, &z), &w) in dst.iter_mut().zip(base).zip(wa) {
+                        *d = z + w * shift;
+                    }
+                    c += 1;
+                }
+            }
+        }
+        first_act.apply(&mut scratch.a[..h1 * cols]);
+        // The remaining layers over the whole chunk.
+        let mut src_is_a = true;
+        for l in 1..critic.num_layers() {
+            let rows = critic.sizes()[l + 1];
+            let (src, dst) = if src_is_a { (&scratch.a, &mut scratch.b) } else { (&scratch.b, &mut scratch.a) };
+            dst.resize(rows * cols, T::zero_impl());
+            critic.apply_layer(l, &src[..critic.sizes()[l] * cols], cols, &mut dst[..rows * cols], true, par);
+            src_is_a = !src_is_a;
+        }
+        let result = if src_is_a { &scratch.a } else { &scratch.b };
+        out[start * per_state..end * per_state].copy_from_slice(&result[..cols]);
+        start = end;
+    }
+}
+
+/// The same values as [`critic_on_coordinate_variants`], by materialising all `B·M·N` joint
+/// actions and running the critic on them: the reference for tests and benchmarks.
+///
+/// # Panics
+/// If the shapes disagree.
+#[track_caller]
+pub fn critic_on_coordinate_variants_plain<T: Real>(
+    critic: &Mlp<T>,
+    states: MatRef<'_, T>,
+    base_actions: MatRef<'_, T>,
+    bins: &[T],
+    out: &mut [T],
+    cache: &mut super::InferScratch<T>,
+    inputs: &mut Vec<T>,
+    par: Par,
+) {
+    check_shapes(critic, states, base_actions, bins, out);
+    let (s_dim, batch) = (states.nrows(), states.ncols());
+    let (m_dim, n_bins) = (base_actions.nrows(), bins.len());
+    let in_dim = s_dim + m_dim;
+    let rows = batch * m_dim * n_bins;
+    inputs.resize(in_dim * rows, T::zero_impl());
+    let mut state_col = vec![T::zero_impl(); s_dim];
+    let mut action_col = vec![T::zero_impl(); m_dim];
+    let mut c = 0;
+    for j in 0..batch {
+        copy_to_column_major(states.subcols(j, 1), &mut state_col);
+        copy_to_column_major(base_actions.subcols(j, 1), &mut action_col);
+        for m in 0..m_dim {
+            for &bin in bins {
+                let col = &mut inputs[c * in_dim..(c + 1) * in_dim];
+                col[..s_dim].copy_from_slice(&state_col);
+                col[s_dim..].copy_from_slice(&action_col);
+                col[s_dim + m] = bin;
+                c += 1;
+            }
+        }
+    }
+    let q = critic.infer(MatRef::from_column_major_slice(inputs, in_dim, rows), cache, par);
+    for (o, k) in out.iter_mut().zip(0..rows) {
+        *o = q[(0, k)];
+    }
+}
+
+#[track_caller]
+fn check_shapes<T: Real>(critic: &Mlp<T>, states: MatRef<'_, T>, base_actions: MatRef<'_, T>, bins: &[T], out: &[T]) {
+    assert_eq!(states.ncols(), base_actions.ncols(), "states and base actions have different batch sizes");
+    assert_eq!(
+        critic.input_dim(),
+        states.nrows() + base_actions.nrows(),
+        "critic input is {}, expected state {} + action {}",
+        critic.input_dim(),
+        states.nrows(),
+        base_actions.nrows()
+    );
+    assert_eq!(critic.output_dim(), 1, "a critic has one output");
+    assert_eq!(out.len(), states.ncols() * base_actions.nrows() * bins.len(), "output buffer is not B·M·N long");
+}
