@@ -23,10 +23,10 @@ impl Activation {
             Activation::Identity => {}
             Activation::Relu => {
                 let zero = T::zero_impl();
+                // A select, not a branch: signs are random and mispredictions cost more than the
+                // arithmetic. `v < 0` (rather than `!(v > 0)`) lets a NaN through to be caught.
                 for v in values {
-                    if !(*v > zero) {
-                        *v = zero;
-                    }
+                    *v = if *v < zero { zero } else { *v };
                 }
             }
             Activation::Tanh => {
@@ -47,9 +47,7 @@ impl Activation {
             Activation::Relu => {
                 let zero = T::zero_impl();
                 for (g, &y) in grad.iter_mut().zip(output) {
-                    if !(y > zero) {
-                        *g = zero;
-                    }
+                    *g = if y > zero { *g } else { zero };
                 }
             }
             Activation::Tanh => {

@@ -1,0 +1,60 @@
+//! The rank-one critic fast path on single-coordinate action variants equals the plain evaluation
+//! of all `B·M·N` joint actions within f32 rounding.
+
+mod common;
+
+use common::*;
+use faer::{MatRef, Par};
+use learn::nn::{critic_on_coordinate_variants, critic_on_coordinate_variants_plain, Activation, InferScratch, Mlp, VariantScratch};
+use proptest::prelude::*;
+
+fn f32s(v: Vec<f64>) -> Vec<f32> {
+    v.into_iter().map(|x| x as f32).collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    #[test]
+    fn fast_path_equals_plain(s_dim in 1usize..12, m in 1usize..7, n in 2usize..12, hidden in proptest::collection::vec(1usize..40, 1..3),
+                              batch in 1usize..9, act in hidden_activation(), seed in seed()) {
+        let mut r = rng(seed);
+        let mut sizes = vec![s_dim + m];
+        sizes.extend(&hidden);
+        sizes.push(1);
+        let critic = Mlp::<f32>::new(&sizes, act, Activation::Identity, &mut r);
+        let states = f32s(uniform_vec(s_dim * batch, 3.0, &mut r));
+        let actions = f32s(uniform_vec(m * batch, 1.0, &mut r));
+        let bins: Vec<f32> = (0..n).map(|k| -1.0 + (2 * k + 1) as f32 / n as f32).collect();
+        let (sv, av) = (MatRef::from_column_major_slice(&states, s_dim, batch), MatRef::from_column_major_slice(&actions, m, batch));
+        let mut fast = vec![0.0f32; batch * m * n];
+        let mut plain = vec![0.0f32; batch * m * n];
+        critic_on_coordinate_variants(&critic, sv, av, &bins, &mut fast, &mut VariantScratch::new(), Par::Seq);
+        critic_on_coordinate_variants_plain(&critic, sv, av, &bins, &mut plain, &mut InferScratch::new(), &mut Vec::new(), Par::Seq);
+        let scale = plain.iter().fold(1.0f32, |a, b| a.max(b.abs()));
+        for (k, (a, b)) in fast.iter().zip(&plain).enumerate() {
+            prop_assert!((a - b).abs() <= 1e-5 * scale, "row {k}: fast {a} vs plain {b}");
+        }
+    }
+}
+
+/// Large batches go through several chunks; the fast path still agrees, with two threads too.
+#[test]
+fn fast_path_equals_plain_across_chunks_and_threads() {
+    let mut r = rng(3);
+    let (s_dim, m, n, batch) = (17, 6, 20, 40);
+    let critic = Mlp::<f32>::new(&[s_dim + m, 64, 64, 1], Activation::Relu, Activation::Identity, &mut r);
+    let states = f32s(uniform_vec(s_dim * batch, 3.0, &mut r));
+    let actions = f32s(uniform_vec(m * batch, 1.0, &mut r));
+    let bins: Vec<f32> = (0..n).map(|k| -1.0 + (2 * k + 1) as f32 / n as f32).collect();
+    let (sv, av) = (MatRef::from_column_major_slice(&states, s_dim, batch), MatRef::from_column_major_slice(&actions, m, batch));
+    let mut plain = vec![0.0f32; batch * m * n];
+    critic_on_coordinate_variants_plain(&critic, sv, av, &bins, &mut plain, &mut InferScratch::new(), &mut Vec::new(), Par::Seq);
+    for par in [Par::Seq, Par::rayon(2)] {
+        let mut fast = vec![0.0f32; batch * m * n];
+        critic_on_coordinate_variants(&critic, sv, av, &bins, &mut fast, &mut VariantScratch::new(), par);
+        for (a, b) in fast.iter().zip(&plain) {
+            assert!((a - b).abs() <= 1e-5 * b.abs().max(1.0), "fast {a} vs plain {b}");
+        }
+    }
+}
