@@ -39,8 +39,8 @@ impl AdamConfig {
 pub struct Adam {
     /// Hyperparameters.
     pub config: AdamConfig,
-    m: Vec<f64>,
-    v: Vec<f64>,
+    m: Vec<f32>,
+    v: Vec<f32>,
     t: u64,
 }
 
@@ -53,6 +53,22 @@ impl Adam {
     /// Number of steps taken.
     pub fn steps(&self) -> u64 {
         self.t
+    }
+
+    /// Sets the step count (restoring a checkpoint).
+    pub fn set_steps(&mut self, t: u64) {
+        self.t = t;
+    }
+
+    /// The first and second moments, for checkpoints, named `{prefix}.m` and `{prefix}.v`.
+    pub fn tensors(&self, prefix: &str) -> Vec<crate::tensor_io::TensorRef<'_>> {
+        vec![(format!("{prefix}.m"), vec![self.m.len()], &self.m[..]), (format!("{prefix}.v"), vec![self.v.len()], &self.v[..])]
+    }
+
+    /// Load destinations matching [`Adam::tensors`].
+    pub fn tensors_mut(&mut self, prefix: &str) -> Vec<crate::tensor_io::TensorMut<'_>> {
+        let n = self.m.len();
+        vec![(format!("{prefix}.m"), vec![n], &mut self.m[..]), (format!("{prefix}.v"), vec![n], &mut self.v[..])]
     }
 
     /// One update of `params` with gradient `grads`.
@@ -84,11 +100,14 @@ impl Adam {
         let step_size = lr / bc1;
         let bc2_sqrt = bc2.sqrt();
         for ((p, &g), (m, v)) in params.iter_mut().zip(grads).zip(self.m.iter_mut().zip(self.v.iter_mut())) {
+            // Moments are kept in f32 as PyTorch does; the arithmetic is done in f64.
             let g = g.to_f64() * scale;
-            *m = beta1 * *m + (1.0 - beta1) * g;
-            *v = beta2 * *v + (1.0 - beta2) * g * g;
-            let denom = v.sqrt() / bc2_sqrt + eps;
-            *p = T::from_f64(p.to_f64() - step_size * *m / denom);
+            let m_new = beta1 * *m as f64 + (1.0 - beta1) * g;
+            let v_new = beta2 * *v as f64 + (1.0 - beta2) * g * g;
+            *m = m_new as f32;
+            *v = v_new as f32;
+            let denom = (*v as f64).sqrt() / bc2_sqrt + eps;
+            *p = T::from_f64(p.to_f64() - step_size * *m as f64 / denom);
         }
         Ok(())
     }

@@ -11,13 +11,23 @@
 //! - [`rng`]: the one seeded generator type.
 //! - [`tensor_io`]: safetensors save/load with shape and name checks.
 //! - [`real`]: the scalar trait (`f32` for training, `f64` for gradient checks).
+//! - [`bins`]: the `N`-bin grid of the decomposed policies; [`entropy`]: entropy with probability transfer.
+//! - [`losses`]: every loss and critic target as a pure function with its gradient.
+//! - [`components`]: trained networks with targets, twin critics, the decomposed Q network, the
+//!   deterministic actor, exploration and QPC's β.
+//! - [`algos`]: the [`Agent`](algos::Agent) interface and the eight algorithms, one file each.
 //!
 //! # Limitations
 //! - CPU only; parallelism is faer's (`Par`), inside matrix products.
 //! - Only dense layers with ReLU, tanh or identity activations.
 
 pub mod adam;
+pub mod algos;
+pub mod bins;
+pub mod components;
+pub mod entropy;
 pub mod error;
+pub mod losses;
 pub mod nn;
 pub mod real;
 pub mod replay_buffer;

@@ -37,7 +37,7 @@ proptest! {
         // Step 1: m̂ = g, v̂ = g², so Δ = −lr · g / (|g| + ε).
         for i in 0..5 {
             let expected = p0[i] - lr * g1[i] / (g1[i].abs() + 1e-8);
-            prop_assert!((p[i] - expected).abs() < 1e-12);
+            prop_assert!((p[i] - expected).abs() < 1e-6 * lr, "{} vs {expected}", p[i]);
         }
         let p1 = p.clone();
         adam.step(&mut p, &g2).unwrap();
@@ -45,7 +45,8 @@ proptest! {
             let m = 0.9 * 0.1 * g1[i] + 0.1 * g2[i];
             let v = 0.999 * 0.001 * g1[i] * g1[i] + 0.001 * g2[i] * g2[i];
             let expected = p1[i] - lr * (m / (1.0 - 0.81)) / ((v / (1.0 - 0.999f64.powi(2))).sqrt() + 1e-8);
-            prop_assert!((p[i] - expected).abs() < 1e-12);
+            // Moments are stored in f32: relative 1e-6 of the step.
+            prop_assert!((p[i] - expected).abs() < 1e-6 * (expected - p1[i]).abs() + 1e-12, "{} vs {expected}", p[i]);
         }
     }
 
@@ -61,7 +62,7 @@ proptest! {
         clipped.step(&mut a, &g).unwrap();
         let scaled: Vec<f64> = g.iter().map(|x| x / norm).collect();
         plain.step(&mut b, &scaled).unwrap();
-        for i in 0..6 { prop_assert!((a[i] - b[i]).abs() < 1e-12); }
+        for i in 0..6 { prop_assert!((a[i] - b[i]).abs() < 1e-6 * b[i].abs() + 1e-12); }
     }
 
     #[test]

@@ -48,6 +48,11 @@ impl<T: Real> MlpCache<T> {
         MatRef::from_column_major_slice(last, rows, self.batch)
     }
 
+    /// The network output of the last forward pass as a contiguous column-major slice.
+    pub fn output_slice(&self) -> &[T] {
+        self.acts.last().expect("no forward pass has been run on this cache")
+    }
+
     /// The input of layer `l` (`l = 0` is the network input), `in_l × B`.
     pub fn layer_input(&self, l: usize) -> MatRef<'_, T> {
         let a = &self.acts[l];

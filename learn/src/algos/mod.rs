@@ -1,0 +1,301 @@
+//! The [`Agent`] interface, the algorithm registry and the configurations.
+//!
+//! One file per algorithm, each following its pseudo-code in the paper's appendix
+//! (`shared/seed/000_6daf1d9fe4e6e680.txt`) and `ALGORITHMS.md`: [`sd2pc`] (Algorithm 1, with the
+//! KL variant), [`d3pc`] (Algorithm 2), [`qpc`] (Algorithm 3), [`d3pc_ca`] (Algorithm 4),
+//! [`td3_dq`] (Algorithm 5), and the baselines [`sac`], [`td3`], [`ddpg`].
+
+pub mod d3pc;
+pub mod d3pc_ca;
+pub mod ddpg;
+pub mod qpc;
+pub mod sac;
+pub mod sd2pc;
+pub mod td3;
+pub mod td3_dq;
+
+use crate::components::TrainedNet;
+use crate::error::{Error, Result};
+use crate::replay_buffer::Batch;
+use crate::rng::SeededRng;
+use crate::tensor_io::{load_tensors, save_tensors};
+use faer::Par;
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, HashMap};
+use std::path::Path;
+
+/// Named scalar results of one update (losses, α, β, …), in a fixed order.
+pub type Metrics = Vec<(&'static str, f64)>;
+
+/// What the training program needs of any algorithm.
+pub trait Agent: Send {
+    /// Which algorithm this is.
+    fn algo(&self) -> AlgoId;
+    /// The action in `[-1, 1]^M` for one observation: exploratory when `explore`, else the
+    /// algorithm's deterministic evaluation policy.
+    fn act(&mut self, obs: &[f32], explore: bool, rng: &mut SeededRng) -> Vec<f32>;
+    /// One gradient update on a sampled minibatch, in the paper's order.
+    fn update(&mut self, batch: &Batch, rng: &mut SeededRng) -> Result<Metrics>;
+    /// Told the environment step count before each step (QPC's β schedule counts steps).
+    fn on_env_step(&mut self, _step: u64) {}
+    /// Every trained network, by a stable name (for checkpoints).
+    fn nets(&self) -> Vec<(String, &TrainedNet)>;
+    /// The same networks, mutable.
+    fn nets_mut(&mut self) -> Vec<(String, &mut TrainedNet)>;
+    /// Algorithm-specific scalar state (temperature, β, counters), as JSON.
+    fn scalars(&self) -> serde_json::Value {
+        serde_json::Value::Null
+    }
+    /// Restores [`Agent::scalars`].
+    fn set_scalars(&mut self, _value: &serde_json::Value) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// Writes every network, target, optimiser moment and scalar of `agent` to one safetensors file.
+pub fn save_agent(agent: &dyn Agent, path: &Path) -> Result<()> {
+    let nets = agent.nets();
+    let tensors: Vec<_> = nets.iter().flat_map(|(name, n)| n.tensors(name)).collect();
+    let steps: BTreeMap<&str, u64> = nets.iter().map(|(name, n)| (name.as_str(), n.adam_steps())).collect();
+    let mut meta = HashMap::new();
+    meta.insert("algo".to_string(), agent.algo().name().to_string());
+    meta.insert("adam_steps".to_string(), serde_json::to_string(&steps).expect("serialisable"));
+    meta.insert("scalars".to_string(), agent.scalars().to_string());
+    save_tensors(path, &tensors, Some(meta))
+}
+
+/// Restores an agent written by [`save_agent`] into `agent`, which must be of the same algorithm and
+/// sizes; any mismatch is an error naming it, and then the agent's networks are left untouched.
+pub fn load_agent(agent: &mut dyn Agent, path: &Path) -> Result<()> {
+    let algo = agent.algo();
+    let mut nets = agent.nets_mut();
+    let mut targets: Vec<_> = nets.iter_mut().flat_map(|(name, n)| n.tensors_mut(name)).collect();
+    let meta = load_tensors(path, &mut targets)?;
+    drop(targets);
+    let bad = |what: &str| Error::Safetensors { path: path.to_path_buf(), reason: what.to_string() };
+    match meta.get("algo") {
+        Some(a) if a == algo.name() => {}
+        Some(a) => return Err(bad(&format!("checkpoint is of algorithm `{a}`, expected `{}`", algo.name()))),
+        None => return Err(bad("checkpoint has no `algo` metadata")),
+    }
+    let steps: BTreeMap<String, u64> =
+        serde_json::from_str(meta.get("adam_steps").ok_or_else(|| bad("no `adam_steps` metadata"))?).map_err(|e| bad(&e.to_string()))?;
+    for (name, n) in nets.iter_mut() {
+        n.set_adam_steps(*steps.get(name).ok_or_else(|| bad(&format!("no Adam step count for `{name}`")))?);
+    }
+    drop(nets);
+    let scalars: serde_json::Value =
+        serde_json::from_str(meta.get("scalars").ok_or_else(|| bad("no `scalars` metadata"))?).map_err(|e| bad(&e.to_string()))?;
+    agent.set_scalars(&scalars)
+}
+
+/// The algorithms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AlgoId {
+    /// Soft stochastic decomposed discrete policy-critic (Algorithm 1).
+    Sd2pc,
+    /// Deterministic decomposed discrete policy-critic (Algorithm 2).
+    D3pc,
+    /// Q-policy-critic (Algorithm 3).
+    Qpc,
+    /// D3PC with a continuous actor (Algorithm 4).
+    D3pcCa,
+    /// TD3 with a decomposed Q network (Algorithm 5).
+    Td3Dq,
+    /// Soft actor-critic (Haarnoja et al. 2018).
+    Sac,
+    /// Twin delayed DDPG (Fujimoto et al. 2018).
+    Td3,
+    /// Deep deterministic policy gradient (Lillicrap et al. 2016), as re-tuned in the TD3 paper.
+    Ddpg,
+}
+
+impl AlgoId {
+    /// Every algorithm, in the paper's order then the baselines.
+    pub const ALL: [AlgoId; 8] = [AlgoId::Sd2pc, AlgoId::D3pc, AlgoId::Qpc, AlgoId::D3pcCa, AlgoId::Td3Dq, AlgoId::Sac, AlgoId::Td3, AlgoId::Ddpg];
+
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            AlgoId::Sd2pc => "sd2pc",
+            AlgoId::D3pc => "d3pc",
+            AlgoId::Qpc => "qpc",
+            AlgoId::D3pcCa => "d3pc_ca",
+            AlgoId::Td3Dq => "td3_dq",
+            AlgoId::Sac => "sac",
+            AlgoId::Td3 => "td3",
+            AlgoId::Ddpg => "ddpg",
+        }
+    }
+
+    /// Parses a name (case-insensitive, `-` or `_`); the error lists the valid names.
+    pub fn parse(name: &str) -> Result<Self> {
+        let norm = name.to_ascii_lowercase().replace('-', "_");
+        Self::ALL.into_iter().find(|a| a.name() == norm).ok_or_else(|| {
+            Error::Config(format!("unknown algorithm `{name}`; valid: {}", Self::ALL.map(AlgoId::name).join(", ")))
+        })
+    }
+}
+
+/// Learning rate of the paper's Tables 1–3: 3e-4 for Humanoid and Ant, 1e-3 otherwise.
+pub fn paper_learning_rate(task: &str) -> f64 {
+    let t = task.to_ascii_lowercase();
+    if t.starts_with("humanoid") || t.starts_with("ant") {
+        3e-4
+    } else {
+        1e-3
+    }
+}
+
+/// Settings every algorithm shares.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CommonConfig {
+    /// Discount γ (default: 0.99).
+    pub gamma: f64,
+    /// Soft target update step τ (default: 5e-3).
+    pub tau: f64,
+    /// Minibatch size B (default: 256).
+    pub batch_size: usize,
+    /// Hidden layer widths of every network (default: [256, 256], ReLU).
+    pub hidden: Vec<usize>,
+    /// Critic learning rate λ_Q (default: 1e-3; 3e-4 for Humanoid and Ant in the paper's algorithms).
+    pub critic_lr: f64,
+    /// Threads for the matrix products (default: 1).
+    pub threads: usize,
+}
+
+impl Default for CommonConfig {
+    fn default() -> Self {
+        Self { gamma: 0.99, tau: 5e-3, batch_size: 256, hidden: vec![256, 256], critic_lr: 1e-3, threads: 1 }
+    }
+}
+
+impl CommonConfig {
+    /// faer's parallelism for these settings.
+    pub fn par(&self) -> Par {
+        if self.threads <= 1 {
+            Par::Seq
+        } else {
+            Par::rayon(self.threads)
+        }
+    }
+
+    /// Checks ranges; the error names the field.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |m: String| Err(Error::Config(m));
+        if !(0.0..=1.0).contains(&self.gamma) {
+            return bad(format!("gamma = {} is outside [0, 1]", self.gamma));
+        }
+        if !(0.0..=1.0).contains(&self.tau) {
+            return bad(format!("tau = {} is outside [0, 1]", self.tau));
+        }
+        if self.batch_size == 0 || self.hidden.is_empty() || self.hidden.contains(&0) {
+            return bad(format!("batch_size and hidden widths must be positive (batch_size = {}, hidden = {:?})", self.batch_size, self.hidden));
+        }
+        if !(self.critic_lr > 0.0) {
+            return bad(format!("critic_lr = {} must be positive", self.critic_lr));
+        }
+        Ok(())
+    }
+}
+
+/// The configuration of any algorithm.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "algo", rename_all = "snake_case", deny_unknown_fields)]
+pub enum AlgoConfig {
+    /// SD2PC.
+    Sd2pc(sd2pc::Sd2pcConfig),
+    /// D3PC.
+    D3pc(d3pc::D3pcConfig),
+    /// QPC.
+    Qpc(qpc::QpcConfig),
+    /// D3PC-CA.
+    D3pcCa(d3pc_ca::D3pcCaConfig),
+    /// TD3-DQ.
+    Td3Dq(td3_dq::Td3DqConfig),
+    /// SAC.
+    Sac(sac::SacConfig),
+    /// TD3.
+    Td3(td3::Td3Config),
+    /// DDPG.
+    Ddpg(ddpg::DdpgConfig),
+}
+
+impl AlgoConfig {
+    /// The paper's (or the baseline's own paper's) defaults for `algo` on `task`.
+    pub fn for_task(algo: AlgoId, task: &str) -> Self {
+        let lr = paper_learning_rate(task);
+        match algo {
+            AlgoId::Sd2pc => AlgoConfig::Sd2pc(sd2pc::Sd2pcConfig::with_lr(lr)),
+            AlgoId::D3pc => AlgoConfig::D3pc(d3pc::D3pcConfig::with_lr(lr)),
+            AlgoId::Qpc => AlgoConfig::Qpc(qpc::QpcConfig::with_lr(lr)),
+            AlgoId::D3pcCa => AlgoConfig::D3pcCa(d3pc_ca::D3pcCaConfig::with_lr(lr)),
+            AlgoId::Td3Dq => AlgoConfig::Td3Dq(td3_dq::Td3DqConfig::with_lr(lr)),
+            AlgoId::Sac => AlgoConfig::Sac(sac::SacConfig::default()),
+            AlgoId::Td3 => AlgoConfig::Td3(td3::Td3Config::default()),
+            AlgoId::Ddpg => AlgoConfig::Ddpg(ddpg::DdpgConfig::default()),
+        }
+    }
+
+    /// Which algorithm this configures.
+    pub fn algo(&self) -> AlgoId {
+        match self {
+            AlgoConfig::Sd2pc(_) => AlgoId::Sd2pc,
+            AlgoConfig::D3pc(_) => AlgoId::D3pc,
+            AlgoConfig::Qpc(_) => AlgoId::Qpc,
+            AlgoConfig::D3pcCa(_) => AlgoId::D3pcCa,
+            AlgoConfig::Td3Dq(_) => AlgoId::Td3Dq,
+            AlgoConfig::Sac(_) => AlgoId::Sac,
+            AlgoConfig::Td3(_) => AlgoId::Td3,
+            AlgoConfig::Ddpg(_) => AlgoId::Ddpg,
+        }
+    }
+
+    /// The shared settings.
+    pub fn common(&self) -> &CommonConfig {
+        match self {
+            AlgoConfig::Sd2pc(c) => &c.common,
+            AlgoConfig::D3pc(c) => &c.common,
+            AlgoConfig::Qpc(c) => &c.common,
+            AlgoConfig::D3pcCa(c) => &c.d3pc.common,
+            AlgoConfig::Td3Dq(c) => &c.td3.common,
+            AlgoConfig::Sac(c) => &c.common,
+            AlgoConfig::Td3(c) => &c.common,
+            AlgoConfig::Ddpg(c) => &c.td3.common,
+        }
+    }
+
+    /// Builds the agent for observations of `obs_dim` and actions of `act_dim`, its networks
+    /// initialised from `rng`.
+    pub fn build(&self, obs_dim: usize, act_dim: usize, rng: &mut SeededRng) -> Result<Box<dyn Agent>> {
+        if obs_dim == 0 || act_dim == 0 {
+            return Err(Error::Config(format!("observation and action sizes must be positive, got {obs_dim} and {act_dim}")));
+        }
+        self.common().validate()?;
+        Ok(match self {
+            AlgoConfig::Sd2pc(c) => Box::new(sd2pc::Sd2pc::new(c.clone(), obs_dim, act_dim, rng)?),
+            AlgoConfig::D3pc(c) => Box::new(d3pc::D3pc::new(c.clone(), obs_dim, act_dim, rng)?),
+            AlgoConfig::Qpc(c) => Box::new(qpc::Qpc::new(c.clone(), obs_dim, act_dim, rng)?),
+            AlgoConfig::D3pcCa(c) => Box::new(d3pc_ca::D3pcCa::new(c.clone(), obs_dim, act_dim, rng)?),
+            AlgoConfig::Td3Dq(c) => Box::new(td3_dq::Td3Dq::new(c.clone(), obs_dim, act_dim, rng)?),
+            AlgoConfig::Sac(c) => Box::new(sac::Sac::new(c.clone(), obs_dim, act_dim, rng)?),
+            AlgoConfig::Td3(c) => Box::new(td3::Td3::new(c.clone(), obs_dim, act_dim, rng)?),
+            AlgoConfig::Ddpg(c) => Box::new(ddpg::ddpg(c.clone(), obs_dim, act_dim, rng)?),
+        })
+    }
+}
+
+/// `[obs, hidden..., out]`.
+pub(crate) fn layer_sizes(obs_dim: usize, hidden: &[usize], out: usize) -> Vec<usize> {
+    let mut s = vec![obs_dim];
+    s.extend_from_slice(hidden);
+    s.push(out);
+    s
+}
+
+/// Deserialises algorithm scalars, naming the algorithm on failure.
+pub(crate) fn parse_scalars<T: serde::de::DeserializeOwned>(algo: AlgoId, value: &serde_json::Value) -> Result<T> {
+    serde_json::from_value(value.clone()).map_err(|e| Error::Config(format!("{} checkpoint scalars: {e}", algo.name())))
+}

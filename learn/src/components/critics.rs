@@ -1,0 +1,160 @@
+//! The continuous critics `Q_j(s, a)` on `[s; a]` with their targets: twin for every algorithm
+//! except DDPG (one). `min_j` over them is taken here, once.
+
+use super::network::TrainedNet;
+use crate::adam::AdamConfig;
+use crate::error::{Error, Result};
+use crate::losses::critic_loss;
+use crate::nn::{critic_on_coordinate_variants, Activation, VariantScratch};
+use crate::tensor_io::{TensorMut, TensorRef};
+use faer::{MatRef, Par};
+use rand::Rng;
+
+/// `count` critics, each a [`TrainedNet`] with a target copy.
+#[derive(Clone, Debug)]
+pub struct Critics {
+    /// `Q_1, Q_2, …` with their targets `Q'_j`.
+    pub nets: Vec<TrainedNet>,
+    obs_dim: usize,
+    act_dim: usize,
+    input: Vec<f32>,
+    variants: VariantScratch,
+    values: Vec<f32>,
+    grad_q: Vec<f32>,
+    grad_input: Vec<f32>,
+}
+
+impl Critics {
+    /// `count` critics `[obs_dim + act_dim, hidden..., 1]` with ReLU hidden layers.
+    pub fn new(count: usize, obs_dim: usize, act_dim: usize, hidden: &[usize], adam: AdamConfig, rng: &mut impl Rng) -> Self {
+        let mut sizes = vec![obs_dim + act_dim];
+        sizes.extend_from_slice(hidden);
+        sizes.push(1);
+        Self {
+            nets: (0..count).map(|_| TrainedNet::new(&sizes, Activation::Identity, true, adam, rng)).collect(),
+            obs_dim,
+            act_dim,
+            input: Vec::new(),
+            variants: VariantScratch::new(),
+            values: Vec::new(),
+            grad_q: Vec::new(),
+            grad_input: Vec::new(),
+        }
+    }
+
+    /// Number of critics.
+    pub fn len(&self) -> usize {
+        self.nets.len()
+    }
+
+    /// Whether there are no critics (never, once built).
+    pub fn is_empty(&self) -> bool {
+        self.nets.is_empty()
+    }
+
+    fn fill_input(&mut self, obs: &[f32], actions: &[f32]) {
+        let (od, ad) = (self.obs_dim, self.act_dim);
+        let batch = obs.len() / od;
+        assert_eq!(actions.len(), ad * batch, "critic actions are not act_dim × B");
+        self.input.resize((od + ad) * batch, 0.0);
+        for (b, col) in self.input.chunks_exact_mut(od + ad).enumerate() {
+            col[..od].copy_from_slice(&obs[b * od..(b + 1) * od]);
+            col[od..].copy_from_slice(&actions[b * ad..(b + 1) * ad]);
+        }
+    }
+
+    /// `out = min_j Q'_j(s, a)` over the target critics (no gradient).
+    pub fn target_min(&mut self, obs: &[f32], actions: &[f32], out: &mut [f32], par: Par) {
+        self.fill_input(obs, actions);
+        for j in 0..self.len() {
+            let q = self.nets[j].infer_target(&self.input, par);
+            for (o, &v) in out.iter_mut().zip(q) {
+                if j == 0 || v < *o {
+                    *o = v;
+                }
+            }
+        }
+    }
+
+    /// One Adam step of every critic on `J = mean_b (Q_j(s, a) − y)²`; returns the losses.
+    pub fn train(&mut self, obs: &[f32], actions: &[f32], targets: &[f32], par: Par) -> Result<Vec<f64>> {
+        self.fill_input(obs, actions);
+        let mut losses = Vec::with_capacity(self.len());
+        self.grad_q.resize(targets.len(), 0.0);
+        for j in 0..self.len() {
+            let q = self.nets[j].forward(&self.input, par);
+            let loss = critic_loss(q, targets, &mut self.grad_q);
+            if !loss.is_finite() {
+                return Err(Error::NonFinite { what: format!("critic {} loss", j + 1) });
+            }
+            self.nets[j].step(&self.grad_q, None, par, "critic")?;
+            losses.push(loss);
+        }
+        Ok(losses)
+    }
+
+    /// `out[b·M·N + m·N + n] = min_j Q_j(s_b, {bins[n], ã_b}_m)` over the online critics. These are
+    /// constants of the decomposed losses: nothing here is differentiated.
+    pub fn min_on_variants(&mut self, obs: &[f32], base_actions: &[f32], bins: &[f32], out: &mut [f32], par: Par) {
+        let batch = obs.len() / self.obs_dim;
+        let s = MatRef::from_column_major_slice(obs, self.obs_dim, batch);
+        let a = MatRef::from_column_major_slice(base_actions, self.act_dim, batch);
+        critic_on_coordinate_variants(&self.nets[0].net, s, a, bins, out, &mut self.variants, par);
+        self.values.resize(out.len(), 0.0);
+        for j in 1..self.len() {
+            critic_on_coordinate_variants(&self.nets[j].net, s, a, bins, &mut self.values, &mut self.variants, par);
+            for (o, &v) in out.iter_mut().zip(&self.values) {
+                if v < *o {
+                    *o = v;
+                }
+            }
+        }
+    }
+
+    /// `Q_j(s, a)` and `∂Q_j/∂a` of online critic `j`; the critic's parameters are not touched.
+    pub fn value_and_action_grad(&mut self, j: usize, obs: &[f32], actions: &[f32], q_out: &mut [f32], dq_da: &mut [f32], par: Par) {
+        self.fill_input(obs, actions);
+        let batch = q_out.len();
+        q_out.copy_from_slice(self.nets[j].forward(&self.input, par));
+        let ones = vec![1.0f32; batch];
+        let in_dim = self.obs_dim + self.act_dim;
+        self.grad_input.resize(in_dim * batch, 0.0);
+        self.nets[j].backward(&ones, Some(&mut self.grad_input), par);
+        for (b, col) in self.grad_input.chunks_exact(in_dim).enumerate() {
+            dq_da[b * self.act_dim..(b + 1) * self.act_dim].copy_from_slice(&col[self.obs_dim..]);
+        }
+    }
+
+    /// `min_j Q_j(s, a)` and the action gradient of the critic attaining the minimum, per sample (SAC).
+    pub fn min_and_action_grad(&mut self, obs: &[f32], actions: &[f32], q_out: &mut [f32], dq_da: &mut [f32], par: Par) {
+        self.value_and_action_grad(0, obs, actions, q_out, dq_da, par);
+        let ad = self.act_dim;
+        let (mut q, mut g) = (vec![0.0f32; q_out.len()], vec![0.0f32; dq_da.len()]);
+        for j in 1..self.len() {
+            self.value_and_action_grad(j, obs, actions, &mut q, &mut g, par);
+            for b in 0..q_out.len() {
+                if q[b] < q_out[b] {
+                    q_out[b] = q[b];
+                    dq_da[b * ad..(b + 1) * ad].copy_from_slice(&g[b * ad..(b + 1) * ad]);
+                }
+            }
+        }
+    }
+
+    /// `θ'_j ← τ θ_j + (1 − τ) θ'_j` for every critic.
+    pub fn soft_update(&mut self, tau: f64) {
+        for n in &mut self.nets {
+            n.soft_update(tau);
+        }
+    }
+
+    /// Every tensor of the critics' state (`q1`, `q1_target`, `q1_adam`, …).
+    pub fn tensors(&self) -> Vec<TensorRef<'_>> {
+        self.nets.iter().enumerate().flat_map(|(j, n)| n.tensors(&format!("q{}", j + 1))).collect()
+    }
+
+    /// Load destinations matching [`Critics::tensors`].
+    pub fn tensors_mut(&mut self) -> Vec<TensorMut<'_>> {
+        self.nets.iter_mut().enumerate().flat_map(|(j, n)| n.tensors_mut(&format!("q{}", j + 1))).collect()
+    }
+}

@@ -1,0 +1,107 @@
+//! Each of the eight algorithms solves a one-step bandit with a known optimum, from a fixed seed
+//! in a fixed number of updates: catches sign errors that the property tests cannot.
+//!
+//! The bandit: observation ~ U(−1, 1)³ (irrelevant), action in [−1, 1]², reward
+//! `1 − ‖a − a*‖²` with `a* = (0.35, −0.45)` (two bin centres for N = 20), every episode one step.
+
+mod common;
+
+use learn::algos::{AlgoConfig, AlgoId, CommonConfig};
+use learn::replay_buffer::{Batch, ReplayBuffer};
+use learn::rng::seeded;
+use rand::Rng;
+
+const OPTIMUM: [f32; 2] = [0.35, -0.45];
+
+fn reward(a: &[f32]) -> f32 {
+    1.0 - a.iter().zip(OPTIMUM).map(|(x, o)| (x - o) * (x - o)).sum::<f32>()
+}
+
+fn small(mut c: CommonConfig, lr: f64) -> CommonConfig {
+    c.hidden = vec![64, 64];
+    c.batch_size = 64;
+    c.critic_lr = lr;
+    c
+}
+
+/// The algorithm's configuration on the bandit: small networks, learning rate 1e-3.
+fn config(algo: AlgoId) -> AlgoConfig {
+    let lr = 1e-3;
+    let mut cfg = AlgoConfig::for_task(algo, "bandit");
+    match &mut cfg {
+        AlgoConfig::Sd2pc(c) => c.common = small(c.common.clone(), lr),
+        AlgoConfig::D3pc(c) => c.common = small(c.common.clone(), lr),
+        AlgoConfig::Qpc(c) => c.common = small(c.common.clone(), lr),
+        AlgoConfig::D3pcCa(c) => c.d3pc.common = small(c.d3pc.common.clone(), lr),
+        AlgoConfig::Td3Dq(c) => c.td3.common = small(c.td3.common.clone(), lr),
+        AlgoConfig::Sac(c) => {
+            c.common = small(c.common.clone(), lr);
+            c.actor_lr = lr;
+        }
+        AlgoConfig::Td3(c) => {
+            c.common = small(c.common.clone(), lr);
+            c.actor_lr = lr;
+        }
+        AlgoConfig::Ddpg(c) => {
+            c.td3.common = small(c.td3.common.clone(), lr);
+            c.td3.actor_lr = lr;
+        }
+    }
+    cfg
+}
+
+/// Trains `algo` for `updates` updates after 256 random steps; returns the mean evaluation reward.
+fn train(algo: AlgoId, updates: usize) -> f32 {
+    let mut rng = seeded(2024);
+    let cfg = config(algo);
+    let batch_size = cfg.common().batch_size;
+    let mut agent = cfg.build(3, 2, &mut rng).unwrap();
+    let mut buf = ReplayBuffer::new(3, 2, 10_000).unwrap();
+    let mut batch = Batch::default();
+    for step in 0..256 + updates {
+        let obs: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
+        agent.on_env_step(step as u64);
+        let a = if step < 256 { vec![rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)] } else { agent.act(&obs, true, &mut rng) };
+        assert!(a.iter().all(|x| (-1.0..=1.0).contains(x)), "{algo:?} acted outside [-1, 1]: {a:?}");
+        buf.push(&obs, &a, reward(&a), &[0.0; 3], true).unwrap();
+        if step >= 256 {
+            buf.sample_into(batch_size, &mut rng, &mut batch);
+            let metrics = agent.update(&batch, &mut rng).unwrap();
+            assert!(metrics.iter().all(|(_, v)| v.is_finite()), "{algo:?}: {metrics:?}");
+        }
+    }
+    let mut total = 0.0;
+    for _ in 0..20 {
+        let obs: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
+        total += reward(&agent.act(&obs, false, &mut rng));
+    }
+    total / 20.0
+}
+
+macro_rules! solves {
+    ($name:ident, $algo:expr, $updates:expr, $min:expr) => {
+        #[test]
+        fn $name() {
+            let r = train($algo, $updates);
+            assert!(r >= $min, "{:?} reached a mean evaluation reward of {r}, needs {}", $algo, $min);
+        }
+    };
+}
+
+// The maximum is 1; a policy off by 0.1 in both dimensions scores 0.98.
+solves!(sd2pc_solves_the_bandit, AlgoId::Sd2pc, 1500, 0.98);
+solves!(d3pc_solves_the_bandit, AlgoId::D3pc, 1500, 0.98);
+solves!(qpc_solves_the_bandit, AlgoId::Qpc, 1500, 0.98);
+solves!(d3pc_ca_solves_the_bandit, AlgoId::D3pcCa, 1500, 0.98);
+solves!(td3_dq_solves_the_bandit, AlgoId::Td3Dq, 1500, 0.98);
+solves!(sac_solves_the_bandit, AlgoId::Sac, 1500, 0.98);
+solves!(td3_solves_the_bandit, AlgoId::Td3, 1500, 0.98);
+solves!(ddpg_solves_the_bandit, AlgoId::Ddpg, 1500, 0.98);
+
+/// The same seed gives the same trained agent, bit for bit.
+#[test]
+fn training_is_deterministic() {
+    for algo in [AlgoId::Sd2pc, AlgoId::Sac] {
+        assert_eq!(train(algo, 50).to_bits(), train(algo, 50).to_bits(), "{algo:?}");
+    }
+}
