@@ -83,17 +83,8 @@ fn save_load_round_trip_restores_every_algorithm() {
     std::fs::create_dir_all(&dir).unwrap();
     for algo in AlgoId::ALL {
         let mut cfg = AlgoConfig::for_task(algo, "hopper");
-        let small_cfg = |c: &mut CommonConfig| *c = CommonConfig { critic_lr: c.critic_lr, ..small() };
-        match &mut cfg {
-            AlgoConfig::Sd2pc(c) => small_cfg(&mut c.common),
-            AlgoConfig::D3pc(c) => small_cfg(&mut c.common),
-            AlgoConfig::Qpc(c) => small_cfg(&mut c.common),
-            AlgoConfig::D3pcCa(c) => small_cfg(&mut c.d3pc.common),
-            AlgoConfig::Td3Dq(c) => small_cfg(&mut c.td3.common),
-            AlgoConfig::Sac(c) => small_cfg(&mut c.common),
-            AlgoConfig::Td3(c) => small_cfg(&mut c.common),
-            AlgoConfig::Ddpg(c) => small_cfg(&mut c.td3.common),
-        }
+        let lr = cfg.common().critic_lr;
+        *cfg.common_mut() = CommonConfig { critic_lr: lr, ..small() };
         let mut r = seeded(7);
         let mut a = cfg.build(6, 2, &mut r).unwrap();
         let b = batch(6, 2, 8);

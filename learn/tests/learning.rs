@@ -17,35 +17,16 @@ fn reward(a: &[f32]) -> f32 {
     1.0 - a.iter().zip(OPTIMUM).map(|(x, o)| (x - o) * (x - o)).sum::<f32>()
 }
 
-fn small(mut c: CommonConfig, lr: f64) -> CommonConfig {
-    c.hidden = vec![64, 64];
-    c.batch_size = 64;
-    c.critic_lr = lr;
-    c
-}
-
-/// The algorithm's configuration on the bandit: small networks, learning rate 1e-3.
+/// The algorithm's configuration on the bandit: 64-64 networks, batch 64, learning rates 1e-3.
 fn config(algo: AlgoId) -> AlgoConfig {
     let lr = 1e-3;
     let mut cfg = AlgoConfig::for_task(algo, "bandit");
+    *cfg.common_mut() = CommonConfig { hidden: vec![64, 64], batch_size: 64, critic_lr: lr, ..CommonConfig::default() };
     match &mut cfg {
-        AlgoConfig::Sd2pc(c) => c.common = small(c.common.clone(), lr),
-        AlgoConfig::D3pc(c) => c.common = small(c.common.clone(), lr),
-        AlgoConfig::Qpc(c) => c.common = small(c.common.clone(), lr),
-        AlgoConfig::D3pcCa(c) => c.d3pc.common = small(c.d3pc.common.clone(), lr),
-        AlgoConfig::Td3Dq(c) => c.td3.common = small(c.td3.common.clone(), lr),
-        AlgoConfig::Sac(c) => {
-            c.common = small(c.common.clone(), lr);
-            c.actor_lr = lr;
-        }
-        AlgoConfig::Td3(c) => {
-            c.common = small(c.common.clone(), lr);
-            c.actor_lr = lr;
-        }
-        AlgoConfig::Ddpg(c) => {
-            c.td3.common = small(c.td3.common.clone(), lr);
-            c.td3.actor_lr = lr;
-        }
+        AlgoConfig::Sac(c) => c.actor_lr = lr,
+        AlgoConfig::Td3(c) => c.actor_lr = lr,
+        AlgoConfig::Ddpg(c) => c.td3.actor_lr = lr,
+        _ => {}
     }
     cfg
 }

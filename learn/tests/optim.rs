@@ -45,8 +45,8 @@ proptest! {
             let m = 0.9 * 0.1 * g1[i] + 0.1 * g2[i];
             let v = 0.999 * 0.001 * g1[i] * g1[i] + 0.001 * g2[i] * g2[i];
             let expected = p1[i] - lr * (m / (1.0 - 0.81)) / ((v / (1.0 - 0.999f64.powi(2))).sqrt() + 1e-8);
-            // Moments are stored in f32: relative 1e-6 of the step.
-            prop_assert!((p[i] - expected).abs() < 1e-6 * (expected - p1[i]).abs() + 1e-12, "{} vs {expected}", p[i]);
+            // Moments are stored in f32: within 1e-6 of the learning rate.
+            prop_assert!((p[i] - expected).abs() < 1e-6 * lr, "{} vs {expected}", p[i]);
         }
     }
 

@@ -267,6 +267,20 @@ impl AlgoConfig {
         }
     }
 
+    /// The shared settings, mutable.
+    pub fn common_mut(&mut self) -> &mut CommonConfig {
+        match self {
+            AlgoConfig::Sd2pc(c) => &mut c.common,
+            AlgoConfig::D3pc(c) => &mut c.common,
+            AlgoConfig::Qpc(c) => &mut c.common,
+            AlgoConfig::D3pcCa(c) => &mut c.d3pc.common,
+            AlgoConfig::Td3Dq(c) => &mut c.td3.common,
+            AlgoConfig::Sac(c) => &mut c.common,
+            AlgoConfig::Td3(c) => &mut c.common,
+            AlgoConfig::Ddpg(c) => &mut c.td3.common,
+        }
+    }
+
     /// Builds the agent for observations of `obs_dim` and actions of `act_dim`, its networks
     /// initialised from `rng`.
     pub fn build(&self, obs_dim: usize, act_dim: usize, rng: &mut SeededRng) -> Result<Box<dyn Agent>> {

@@ -1,0 +1,79 @@
+//! The registry of the six tasks: names, Gymnasium ids and space sizes (TASKS.md §1).
+
+use crate::error::{Error, Result};
+
+/// One of the six Gymnasium MuJoCo locomotion tasks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TaskId {
+    /// Hopper-v5.
+    Hopper,
+    /// Walker2d-v5.
+    Walker2d,
+    /// HalfCheetah-v5.
+    HalfCheetah,
+    /// Ant-v5.
+    Ant,
+    /// Humanoid-v5.
+    Humanoid,
+    /// InvertedDoublePendulum-v5.
+    InvertedDoublePendulum,
+}
+
+impl TaskId {
+    /// All six tasks.
+    pub const ALL: [TaskId; 6] = [TaskId::Hopper, TaskId::Walker2d, TaskId::HalfCheetah, TaskId::Ant, TaskId::Humanoid, TaskId::InvertedDoublePendulum];
+
+    /// The short name of the command line (`hopper`, `half_cheetah`, …).
+    pub fn name(self) -> &'static str {
+        match self {
+            TaskId::Hopper => "hopper",
+            TaskId::Walker2d => "walker2d",
+            TaskId::HalfCheetah => "half_cheetah",
+            TaskId::Ant => "ant",
+            TaskId::Humanoid => "humanoid",
+            TaskId::InvertedDoublePendulum => "inverted_double_pendulum",
+        }
+    }
+
+    /// Gymnasium's id of the v5 task.
+    pub fn gym_id(self) -> &'static str {
+        match self {
+            TaskId::Hopper => "Hopper-v5",
+            TaskId::Walker2d => "Walker2d-v5",
+            TaskId::HalfCheetah => "HalfCheetah-v5",
+            TaskId::Ant => "Ant-v5",
+            TaskId::Humanoid => "Humanoid-v5",
+            TaskId::InvertedDoublePendulum => "InvertedDoublePendulum-v5",
+        }
+    }
+
+    /// Observation size of the v5 task with default options.
+    pub fn observation_dim(self) -> usize {
+        match self {
+            TaskId::Hopper => 11,
+            TaskId::Walker2d | TaskId::HalfCheetah => 17,
+            TaskId::Ant => 105,
+            TaskId::Humanoid => 348,
+            TaskId::InvertedDoublePendulum => 9,
+        }
+    }
+
+    /// Action size (the number of actuators).
+    pub fn action_dim(self) -> usize {
+        match self {
+            TaskId::Hopper => 3,
+            TaskId::Walker2d | TaskId::HalfCheetah => 6,
+            TaskId::Ant => 8,
+            TaskId::Humanoid => 17,
+            TaskId::InvertedDoublePendulum => 1,
+        }
+    }
+
+    /// Parses a short name or a Gymnasium id (`hopper`, `Hopper-v5`); the error lists the valid names.
+    pub fn parse(name: &str) -> Result<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|t| t.name() == name || t.gym_id() == name)
+            .ok_or_else(|| Error::UnknownTask { name: name.to_string(), known: Self::ALL.map(TaskId::name).join(", ") })
+    }
+}

@@ -1,0 +1,72 @@
+//! `d2pc bench …`: speed measurements printed as one JSON line each.
+
+use anyhow::{bail, Result};
+use clap::Subcommand;
+use learn::algos::{AlgoConfig, AlgoId};
+use learn::replay_buffer::{Batch, ReplayBuffer};
+use learn::rng::seeded;
+use rand::Rng;
+use sim::TaskId;
+use std::time::Instant;
+
+/// The benchmarks.
+#[derive(Subcommand)]
+pub enum BenchCommand {
+    /// Gradient updates per second of an algorithm at a task's sizes (batch 256, 256-256
+    /// networks, the paper's defaults), on a replay buffer of random transitions.
+    Update {
+        /// Algorithm: sd2pc, d3pc, qpc, d3pc_ca, td3_dq, sac, td3, ddpg.
+        #[arg(long)]
+        algo: String,
+        /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum (or a Gymnasium id).
+        #[arg(long)]
+        env: String,
+        /// Threads for the matrix products.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// Timed updates (after 5 untimed ones).
+        #[arg(long, default_value_t = 200)]
+        updates: usize,
+    },
+}
+
+/// Runs a benchmark.
+pub fn run(cmd: BenchCommand) -> Result<()> {
+    match cmd {
+        BenchCommand::Update { algo, env, threads, updates } => bench_update(&algo, &env, threads, updates),
+    }
+}
+
+fn bench_update(algo: &str, env: &str, threads: usize, updates: usize) -> Result<()> {
+    let algo = AlgoId::parse(algo)?;
+    let task = TaskId::parse(env)?;
+    if threads == 0 || updates == 0 {
+        bail!("--threads and --updates must be positive (got {threads} and {updates})");
+    }
+    let mut cfg = AlgoConfig::for_task(algo, task.name());
+    cfg.common_mut().threads = threads;
+    let (od, ad) = (task.observation_dim(), task.action_dim());
+    let mut rng = seeded(0);
+    let mut agent = cfg.build(od, ad, &mut rng)?;
+    let mut buffer = ReplayBuffer::new(od, ad, 10_000)?;
+    for _ in 0..10_000 {
+        let o: Vec<f32> = (0..od).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let a: Vec<f32> = (0..ad).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let o2: Vec<f32> = (0..od).map(|_| rng.random_range(-1.0..1.0)).collect();
+        buffer.push(&o, &a, rng.random_range(-1.0..1.0), &o2, rng.random::<f64>() < 0.01)?;
+    }
+    let mut batch = Batch::default();
+    let batch_size = cfg.common().batch_size;
+    for _ in 0..5 {
+        buffer.sample_into(batch_size, &mut rng, &mut batch);
+        agent.update(&batch, &mut rng)?;
+    }
+    let start = Instant::now();
+    for _ in 0..updates {
+        buffer.sample_into(batch_size, &mut rng, &mut batch);
+        agent.update(&batch, &mut rng)?;
+    }
+    let rate = updates as f64 / start.elapsed().as_secs_f64();
+    println!("{}", serde_json::json!({ "algo": algo.name(), "task": task.name(), "threads": threads, "updates_per_s": (rate * 10.0).round() / 10.0 }));
+    Ok(())
+}
