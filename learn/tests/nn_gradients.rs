@@ -162,3 +162,20 @@ fn f32_forward_matches_f64_and_infer() {
         }
     }
 }
+
+/// The input-only backward pass gives exactly the input gradient of the full one.
+#[test]
+fn input_only_backward_matches_full_backward() {
+    let mut r = rng(8);
+    let mlp = Mlp::<f32>::new(&[9, 32, 32, 1], Activation::Relu, Activation::Identity, &mut r);
+    let x: Vec<f32> = uniform_vec(9 * 16, 1.0, &mut r).into_iter().map(|v| v as f32).collect();
+    let g = vec![1.0f32; 16];
+    let mut cache = MlpCache::new();
+    let (mut full, mut only) = (vec![0.0f32; 9 * 16], vec![0.0f32; 9 * 16]);
+    let mut grads = vec![0.0f32; mlp.num_params()];
+    mlp.forward(MatRef::from_column_major_slice(&x, 9, 16), &mut cache, Par::Seq);
+    mlp.backward(&mut cache, MatRef::from_column_major_slice(&g, 1, 16), &mut grads, Some(MatMut::from_column_major_slice_mut(&mut full, 9, 16)), Par::Seq);
+    mlp.backward_to_input(&mut cache, MatRef::from_column_major_slice(&g, 1, 16), MatMut::from_column_major_slice_mut(&mut only, 9, 16), Par::Seq);
+    assert_eq!(full.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), only.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+    assert!(full.iter().any(|&v| v != 0.0));
+}

@@ -119,7 +119,7 @@ impl Critics {
         let ones = vec![1.0f32; batch];
         let in_dim = self.obs_dim + self.act_dim;
         self.grad_input.resize(in_dim * batch, 0.0);
-        self.nets[j].backward(&ones, Some(&mut self.grad_input), par);
+        self.nets[j].input_gradient(&ones, &mut self.grad_input, par);
         for (b, col) in self.grad_input.chunks_exact(in_dim).enumerate() {
             dq_da[b * self.act_dim..(b + 1) * self.act_dim].copy_from_slice(&col[self.obs_dim..]);
         }

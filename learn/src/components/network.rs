@@ -76,14 +76,21 @@ impl TrainedNet {
         self.adam.step(self.net.params_mut(), &self.grads).map_err(|_| Error::NonFinite { what: format!("{what} gradient") })
     }
 
-    /// Backward from the last [`TrainedNet::forward`] without a step (the gradient is only needed
-    /// with respect to the input, as `∂Q/∂a` for the actor losses).
-    pub fn backward(&mut self, grad_output: &[f32], grad_input: Option<&mut [f32]>, par: Par) {
+    fn backward(&mut self, grad_output: &[f32], grad_input: Option<&mut [f32]>, par: Par) {
         let batch = self.cache.output_slice().len() / self.net.output_dim();
         let g = MatRef::from_column_major_slice(grad_output, self.net.output_dim(), batch);
         self.grads.fill(0.0);
         let gi = grad_input.map(|s| MatMut::from_column_major_slice_mut(s, self.net.input_dim(), batch));
         self.net.backward(&mut self.cache, g, &mut self.grads, gi, par);
+    }
+
+    /// `∂J/∂input` from the last [`TrainedNet::forward`], without parameter gradients or a step
+    /// (`∂Q/∂a` for the actor losses).
+    pub fn input_gradient(&mut self, grad_output: &[f32], grad_input: &mut [f32], par: Par) {
+        let batch = self.cache.output_slice().len() / self.net.output_dim();
+        let g = MatRef::from_column_major_slice(grad_output, self.net.output_dim(), batch);
+        let gi = MatMut::from_column_major_slice_mut(grad_input, self.net.input_dim(), batch);
+        self.net.backward_to_input(&mut self.cache, g, gi, par);
     }
 
     /// `θ' ← τ θ + (1 − τ) θ'`.

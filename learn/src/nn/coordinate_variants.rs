@@ -21,6 +21,12 @@ pub struct VariantScratch<T: Real = f32> {
     input: Vec<T>,
     base_pre: Vec<T>,
     action_cols: Vec<T>,
+    workers: Vec<WorkerScratch<T>>,
+}
+
+/// The ping-pong activation buffers of one thread.
+#[derive(Clone, Debug, Default)]
+struct WorkerScratch<T: Real> {
     a: Vec<T>,
     b: Vec<T>,
 }
@@ -82,44 +88,89 @@ pub fn critic_on_coordinate_variants<T: Real>(
         }
     }
 
-    let states_per_chunk = (CHUNK_COLUMNS / per_state).max(1);
-    let hidden = critic.hidden_activation();
-    let first_act = if critic.num_layers() == 1 { critic.output_activation() } else { hidden };
-    let mut start = 0;
-    while start < batch {
-        let end = (start + states_per_chunk).min(batch);
-        let cols = (end - start) * per_state;
-        scratch.a.resize(h1 * cols, T::zero_impl());
-        // Rank-one corrections of the shared pre-activation.
-        let mut c = 0;
-        for j in start..end {
-            let base = &scratch.base_pre[j * h1..(j + 1) * h1];
-            for m in 0..m_dim {
-                let wa = &scratch.action_cols[m * h1..(m + 1) * h1];
-                let am = scratch.input[j * in_dim + s_dim + m];
-                for &bin in bins {
-                    let shift = bin - am;
-                    let dst = &mut scratch.a[c * h1..(c + 1) * h1];
-                    for ((d, &z), &w) in dst.iter_mut().zip(base).zip(wa) {
-                        *d = z + w * shift;
+    // The states are split into one contiguous range per thread; each runs its chunks
+    // sequentially, so the threads never wait on each other inside a small product.
+    let threads = match par {
+        Par::Seq => 1,
+        Par::Rayon(n) => n.get().min(batch),
+    };
+    scratch.workers.resize_with(threads, WorkerScratch::default);
+    let shared = Shared { critic, base_pre: &scratch.base_pre, action_cols: &scratch.action_cols, input: &scratch.input, s_dim, m_dim, bins };
+    if threads == 1 {
+        shared.eval_states(0..batch, out, &mut scratch.workers[0]);
+    } else {
+        let per_thread = batch.div_ceil(threads);
+        std::thread::scope(|scope| {
+            let mut rest = out;
+            for (t, worker) in scratch.workers.iter_mut().enumerate() {
+                let range = (t * per_thread).min(batch)..((t + 1) * per_thread).min(batch);
+                let (mine, tail) = rest.split_at_mut(range.len() * per_state);
+                rest = tail;
+                let shared = &shared;
+                scope.spawn(move || shared.eval_states(range, mine, worker));
+            }
+        });
+    }
+}
+
+/// What every thread of [`critic_on_coordinate_variants`] reads.
+struct Shared<'a, T: Real> {
+    critic: &'a Mlp<T>,
+    base_pre: &'a [T],
+    action_cols: &'a [T],
+    input: &'a [T],
+    s_dim: usize,
+    m_dim: usize,
+    bins: &'a [T],
+}
+
+impl<T: Real> Shared<'_, T> {
+    /// Evaluates the variants of the states `range` into `out` (their `range.len()·M·N` values).
+    fn eval_states(&self, range: std::ops::Range<usize>, out: &mut [T], worker: &mut WorkerScratch<T>) {
+        let critic = self.critic;
+        let h1 = critic.sizes()[1];
+        let in_dim = self.s_dim + self.m_dim;
+        let per_state = self.m_dim * self.bins.len();
+        let states_per_chunk = (CHUNK_COLUMNS / per_state).max(1);
+        let hidden = critic.hidden_activation();
+        let first_act = if critic.num_layers() == 1 { critic.output_activation() } else { hidden };
+        let mut start = range.start;
+        while start < range.end {
+            let end = (start + states_per_chunk).min(range.end);
+            let cols = (end - start) * per_state;
+            worker.a.resize(h1 * cols, T::zero_impl());
+            // Rank-one corrections of the shared pre-activation.
+            let mut c = 0;
+            for j in start..end {
+                let base = &self.base_pre[j * h1..(j + 1) * h1];
+                for m in 0..self.m_dim {
+                    let wa = &self.action_cols[m * h1..(m + 1) * h1];
+                    let am = self.input[j * in_dim + self.s_dim + m];
+                    for &bin in self.bins {
+                        let shift = bin - am;
+                        let dst = &mut worker.a[c * h1..(c + 1) * h1];
+                        for ((d, &z), &w) in dst.iter_mut().zip(base).zip(wa) {
+                            *d = z + w * shift;
+                        }
+                        c += 1;
                     }
-                    c += 1;
                 }
             }
+            first_act.apply(&mut worker.a[..h1 * cols]);
+            // The remaining layers over the whole chunk.
+            let mut src_is_a = true;
+            for l in 1..critic.num_layers() {
+                let rows = critic.sizes()[l + 1];
+                let (src, dst) = if src_is_a { (&worker.a, &mut worker.b) } else { (&worker.b, &mut worker.a) };
+                dst.resize(rows * cols, T::zero_impl());
+                critic.apply_layer(l, &src[..critic.sizes()[l] * cols], cols, &mut dst[..rows * cols], true, Par::Seq);
+                src_is_a = !src_is_a;
+            }
+            let result = if src_is_a { &worker.a } else { &worker.b };
+            let offset = (start - range.start) * per_state;
+            out[offset..offset + cols].copy_from_slice(&result[..cols]);
+            start = end;
         }
-        first_act.apply(&mut scratch.a[..h1 * cols]);
-        // The remaining layers over the whole chunk.
-        let mut src_is_a = true;
-        for l in 1..critic.num_layers() {
-            let rows = critic.sizes()[l + 1];
-            let (src, dst) = if src_is_a { (&scratch.a, &mut scratch.b) } else { (&scratch.b, &mut scratch.a) };
-            dst.resize(rows * cols, T::zero_impl());
-            critic.apply_layer(l, &src[..critic.sizes()[l] * cols], cols, &mut dst[..rows * cols], true, par);
-            src_is_a = !src_is_a;
-        }
-        let result = if src_is_a { &scratch.a } else { &scratch.b };
-        out[start * per_state..end * per_state].copy_from_slice(&result[..cols]);
-        start = end;
     }
 }
 

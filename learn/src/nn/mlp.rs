@@ -283,8 +283,30 @@ impl<T: Real> Mlp<T> {
         grad_input: Option<MatMut<'_, T>>,
         par: Par,
     ) {
-        let batch = cache.batch;
         assert_eq!(grads.len(), self.num_params(), "gradient buffer has {} entries, expected {}", grads.len(), self.num_params());
+        self.backward_impl(cache, grad_output, Some(grads), grad_input, par);
+    }
+
+    /// `∂L/∂X` only, skipping the parameter gradients (the actor losses need `∂Q/∂a` of a critic
+    /// that they must not train): a third less work than [`Mlp::backward`].
+    ///
+    /// # Panics
+    /// If the shapes do not match the cached forward pass.
+    #[track_caller]
+    pub fn backward_to_input(&self, cache: &mut MlpCache<T>, grad_output: MatRef<'_, T>, grad_input: MatMut<'_, T>, par: Par) {
+        self.backward_impl(cache, grad_output, None, Some(grad_input), par);
+    }
+
+    #[track_caller]
+    fn backward_impl(
+        &self,
+        cache: &mut MlpCache<T>,
+        grad_output: MatRef<'_, T>,
+        mut grads: Option<&mut [T]>,
+        grad_input: Option<MatMut<'_, T>>,
+        par: Par,
+    ) {
+        let batch = cache.batch;
         assert_eq!(
             (grad_output.nrows(), grad_output.ncols()),
             (self.output_dim(), batch),
@@ -300,13 +322,15 @@ impl<T: Real> Mlp<T> {
             let (wr, br) = self.layer_ranges(l);
             let x = MatRef::from_column_major_slice(&acts[l], i, batch);
             let d = MatRef::from_column_major_slice(&delta[..], o, batch);
-            // ∂L/∂W (row-major out × in is column-major in × out) += X Δᵀ
-            let gw = MatMut::from_column_major_slice_mut(&mut grads[wr.clone()], i, o);
-            faer::linalg::matmul::matmul(gw, Accum::Add, x, d.transpose(), T::one_impl(), par);
-            let gb = &mut grads[br];
-            for col in delta.chunks_exact(o) {
-                for (g, &v) in gb.iter_mut().zip(col) {
-                    *g += v;
+            if let Some(grads) = grads.as_deref_mut() {
+                // ∂L/∂W (row-major out × in is column-major in × out) += X Δᵀ
+                let gw = MatMut::from_column_major_slice_mut(&mut grads[wr.clone()], i, o);
+                faer::linalg::matmul::matmul(gw, Accum::Add, x, d.transpose(), T::one_impl(), par);
+                let gb = &mut grads[br];
+                for col in delta.chunks_exact(o) {
+                    for (g, &v) in gb.iter_mut().zip(col) {
+                        *g += v;
+                    }
                 }
             }
             if l == 0 && grad_input.is_none() {
