@@ -63,6 +63,11 @@ impl ReplayBuffer {
         })
     }
 
+    /// A buffer of [`DEFAULT_CAPACITY`] transitions.
+    pub fn with_default_capacity(obs_dim: usize, act_dim: usize) -> Result<Self> {
+        Self::new(obs_dim, act_dim, DEFAULT_CAPACITY)
+    }
+
     /// Number of stored transitions.
     pub fn len(&self) -> usize {
         self.len

@@ -179,3 +179,23 @@ fn input_only_backward_matches_full_backward() {
     assert_eq!(full.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), only.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
     assert!(full.iter().any(|&v| v != 0.0));
 }
+
+/// Initialisation as PyTorch's `nn.Linear`: every weight and bias in ±1/√fan_in, uniformly
+/// (variance bound²/3 within 5%).
+#[test]
+fn pytorch_linear_initialisation() {
+    let mut r = rng(12);
+    let mlp = Mlp::<f32>::new(&[100, 400, 3], Activation::Relu, Activation::Identity, &mut r);
+    for (l, fan_in) in [(0usize, 100f64), (1, 400.0)] {
+        let bound = 1.0 / fan_in.sqrt();
+        let (w, b) = mlp.layer_ranges(l);
+        for range in [w, b] {
+            let v = &mlp.params()[range];
+            assert!(v.iter().all(|&x| (x as f64).abs() <= bound));
+            if v.len() > 1000 {
+                let var = v.iter().map(|&x| (x as f64).powi(2)).sum::<f64>() / v.len() as f64;
+                assert!((var / (bound * bound / 3.0) - 1.0).abs() < 0.05, "layer {l}: variance {var}");
+            }
+        }
+    }
+}

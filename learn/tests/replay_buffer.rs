@@ -59,8 +59,10 @@ fn bad_transitions_are_rejected() {
 
 #[test]
 fn memory_is_within_ten_percent_of_the_raw_arrays() {
-    let (od, ad, cap) = (376, 17, 1_000_000);
-    let buf = ReplayBuffer::new(od, ad, cap).unwrap();
+    let (od, ad) = (376, 17);
+    let buf = ReplayBuffer::with_default_capacity(od, ad).unwrap();
+    let cap = buf.capacity();
+    assert_eq!(cap, 1_000_000);
     let raw = 4 * cap * (2 * od + ad + 2);
     assert!(buf.memory_bytes() as f64 <= 1.1 * raw as f64, "{} vs raw {raw}", buf.memory_bytes());
 }
