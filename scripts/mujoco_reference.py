@@ -1,0 +1,176 @@
+#!/usr/bin/env python3
+"""Write the golden MuJoCo reference data that the Rust tests compare against.
+
+For each of the six tasks, writes `tests/golden/<task>.json` with
+  * `model`: MuJoCo's compiled model facts (body masses, inertias and inertial frames, joint axes,
+    ranges, damping, armature, stiffness, actuator gears and control ranges, timestep, frame skip);
+  * `states`: states visited by MuJoCo rollouts with uniform random actions that ignore termination
+    (so falls and contacts are included), several seeds, subsampled; for each state the action
+    applied next, MuJoCo's kinematic quantities after `mj_forward` at that state (xpos, xquat,
+    xipos, subtree_com, cinert, cvel, site_xpos, qfrc_actuator for that action), and the state after
+    one control step (`frame_skip` calls of `mj_step`) from it, starting from freshly reset data so
+    the result depends on the state and action alone.
+
+Versions are pinned in `scripts/requirements.txt`. Run from the repository root:
+    python scripts/mujoco_reference.py
+"""
+
+import json
+import os
+
+import gymnasium
+import mujoco
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ASSETS = os.path.join(os.path.dirname(gymnasium.__file__), "envs", "mujoco", "assets")
+OUT = os.path.join(ROOT, "tests", "golden")
+
+# task -> (XML, frame skip, reset noise scale, Gaussian qvel noise)
+TASKS = {
+    "hopper": ("hopper.xml", 4, 0.005, False),
+    "walker2d": ("walker2d_v5.xml", 4, 0.005, False),
+    "half_cheetah": ("half_cheetah.xml", 5, 0.1, True),
+    "ant": ("ant.xml", 5, 0.1, True),
+    "humanoid": ("humanoid.xml", 5, 0.01, False),
+    "inverted_double_pendulum": ("inverted_double_pendulum.xml", 5, 0.1, True),
+}
+SEEDS = [0, 1, 2]
+STEPS = 500  # control steps per rollout
+EVERY = 10  # keep every EVERY-th state: 3 seeds x 50 = 150 states per task
+
+
+def r(a, digits=12):
+    """Rounded list (JSON stays small; 12 significant digits is far below every tolerance)."""
+    return [float(f"{x:.{digits}g}") for x in np.asarray(a, dtype=float).ravel()]
+
+
+def model_facts(m, frame_skip):
+    bodies = []
+    for b in range(m.nbody):
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, m.body_iquat[b])
+        rot = rot.reshape(3, 3)
+        inertia = rot @ np.diag(m.body_inertia[b]) @ rot.T  # about the COM, in body axes
+        bodies.append(
+            {
+                "name": m.body(b).name or f"body{b}",
+                "parent": int(m.body_parentid[b]),
+                "mass": float(m.body_mass[b]),
+                "ipos": r(m.body_ipos[b], 17),
+                "inertia": r(inertia, 17),
+            }
+        )
+    joints = []
+    for j in range(m.njnt):
+        dof = m.jnt_dofadr[j]
+        joints.append(
+            {
+                "name": m.joint(j).name,
+                "type": int(m.jnt_type[j]),
+                "body": int(m.jnt_bodyid[j]),
+                "axis": r(m.jnt_axis[j], 17),
+                "pos": r(m.jnt_pos[j], 17),
+                "limited": bool(m.jnt_limited[j]),
+                "range": r(m.jnt_range[j], 17),
+                "damping": float(m.dof_damping[dof]),
+                "armature": float(m.dof_armature[dof]),
+                "stiffness": float(m.jnt_stiffness[j]),
+                "qpos0": r(m.qpos0[m.jnt_qposadr[j] : m.jnt_qposadr[j] + (7 if m.jnt_type[j] == 0 else 1)], 17),
+            }
+        )
+    actuators = [
+        {"joint": m.joint(m.actuator_trnid[a, 0]).name, "gear": float(m.actuator_gear[a, 0]), "ctrlrange": r(m.actuator_ctrlrange[a], 17)}
+        for a in range(m.nu)
+    ]
+    return {
+        "nq": m.nq,
+        "nv": m.nv,
+        "nu": m.nu,
+        "timestep": m.opt.timestep,
+        "frame_skip": frame_skip,
+        "gravity": r(m.opt.gravity, 17),
+        "bodies": bodies,
+        "joints": joints,
+        "actuators": actuators,
+    }
+
+
+def kinematics(m, d):
+    return {
+        "xpos": r(d.xpos),
+        "xquat": r(d.xquat),
+        "xipos": r(d.xipos),
+        "subtree_com": r(d.subtree_com),
+        "cinert": r(d.cinert),
+        "cvel": r(d.cvel),
+        "site_xpos": r(d.site_xpos),
+        "qfrc_actuator": r(d.qfrc_actuator),
+    }
+
+
+def reset(m, d, rng, scale, gaussian):
+    mujoco.mj_resetData(m, d)
+    qpos = m.qpos0 + rng.uniform(-scale, scale, m.nq)
+    qvel = scale * rng.standard_normal(m.nv) if gaussian else rng.uniform(-scale, scale, m.nv)
+    d.qpos[:] = qpos
+    d.qvel[:] = qvel
+    mujoco.mj_forward(m, d)
+
+
+def one_step_from(m, qpos, qvel, action, frame_skip):
+    d = mujoco.MjData(m)
+    d.qpos[:] = qpos
+    d.qvel[:] = qvel
+    d.ctrl[:] = action
+    mujoco.mj_forward(m, d)
+    kin = kinematics(m, d)
+    mujoco.mj_step(m, d, nstep=frame_skip)
+    return kin, d.qpos.copy(), d.qvel.copy()
+
+
+def main():
+    os.makedirs(OUT, exist_ok=True)
+    for task, (xml, frame_skip, scale, gaussian) in TASKS.items():
+        m = mujoco.MjModel.from_xml_path(os.path.join(ASSETS, xml))
+        d = mujoco.MjData(m)
+        states = []
+        for seed in SEEDS:
+            rng = np.random.default_rng(seed)
+            act_rng = np.random.default_rng(seed + 1000)
+            reset(m, d, rng, scale, gaussian)
+            lo, hi = m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1]
+            for t in range(STEPS):
+                action = act_rng.uniform(lo, hi)
+                if t % EVERY == 0:
+                    kin, qpos1, qvel1 = one_step_from(m, d.qpos.copy(), d.qvel.copy(), action, frame_skip)
+                    states.append(
+                        {
+                            "seed": seed,
+                            "t": t,
+                            "qpos": r(d.qpos, 17),
+                            "qvel": r(d.qvel, 17),
+                            "action": r(action, 17),
+                            **kin,
+                            "next_qpos": r(qpos1, 17),
+                            "next_qvel": r(qvel1, 17),
+                        }
+                    )
+                d.ctrl[:] = action
+                mujoco.mj_step(m, d, nstep=frame_skip)
+                if not np.all(np.isfinite(d.qpos)):
+                    raise RuntimeError(f"{task}: MuJoCo diverged at seed {seed}, step {t}")
+        out = {
+            "generator": f"scripts/mujoco_reference.py (mujoco {mujoco.__version__}, gymnasium {gymnasium.__version__})",
+            "task": task,
+            "model": model_facts(m, frame_skip),
+            "states": states,
+        }
+        path = os.path.join(OUT, f"{task}.json")
+        with open(path, "w") as f:
+            json.dump(out, f, separators=(",", ":"))
+        print(f"wrote {path}: {len(states)} states, {os.path.getsize(path) / 1e6:.2f} MB")
+
+
+if __name__ == "__main__":
+    main()
