@@ -11,6 +11,25 @@ pub enum Error {
         /// The valid names.
         known: String,
     },
+    /// A model file that cannot be used.
+    #[error("model {what}: {reason}")]
+    Model {
+        /// The model or file.
+        what: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A state, control or action of the wrong size or with non-finite entries.
+    #[error("{what}: {reason}")]
+    BadInput {
+        /// What was passed.
+        what: String,
+        /// What is wrong, with what was expected.
+        reason: String,
+    },
+    /// The physics state became non-finite.
+    #[error("physics diverged: {0}")]
+    Diverged(String),
 }
 
 /// `Result` with [`Error`].

@@ -1,0 +1,252 @@
+//! Loading a task model: the URDF (links, inertials, collision shapes, joints) and its TOML
+//! companion (what URDF cannot hold: armature, springs, actuators, contact parameters, MuJoCo's
+//! qpos/qvel layout). The six converted models are embedded in the binary.
+
+use crate::error::{Error, Result};
+use crate::task_id::TaskId;
+use serde::Deserialize;
+use std::path::Path;
+
+/// A model: the parsed URDF and its companion.
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// The URDF robot (one link per MuJoCo body, one joint per MuJoCo joint).
+    pub urdf: urdf_rs::Robot,
+    /// The companion data.
+    pub companion: Companion,
+}
+
+/// `models/<task>.toml`: the facts URDF cannot hold, written by `models/mjcf2urdf.py`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Companion {
+    /// Simulation options.
+    pub model: ModelOptions,
+    /// Bodies in MuJoCo's order (the world body excluded).
+    pub body: Vec<BodyInfo>,
+    /// Joints in MuJoCo's order (which is `qpos`/`qvel` order).
+    pub joint: Vec<JointInfo>,
+    /// Actuators in MuJoCo's order (the action order).
+    pub actuator: Vec<ActuatorInfo>,
+    /// Geoms in MuJoCo's order (the floor plane included).
+    pub geom: Vec<GeomInfo>,
+    /// Sites.
+    #[serde(default)]
+    pub site: Vec<SiteInfo>,
+}
+
+/// Global options of the MuJoCo model.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelOptions {
+    /// Task name.
+    pub name: String,
+    /// The MJCF file it came from.
+    pub source: String,
+    /// Physics timestep (s).
+    pub timestep: f64,
+    /// Physics steps per control step (Gymnasium's `frame_skip`).
+    pub frame_skip: usize,
+    /// Gravity (m/s²).
+    pub gravity: [f64; 3],
+    /// MuJoCo's integrator (for reference).
+    pub integrator: String,
+    /// MuJoCo's constraint solver (for reference).
+    pub solver: String,
+    /// MuJoCo's solver iterations (for reference).
+    pub iterations: usize,
+    /// Whether the root is a free joint (Ant, Humanoid).
+    pub free_root: bool,
+    /// Size of `qpos`.
+    pub nq: usize,
+    /// Size of `qvel`.
+    pub nv: usize,
+    /// Number of actuators.
+    pub nu: usize,
+    /// Total mass (kg).
+    pub total_mass: f64,
+}
+
+/// A MuJoCo body.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodyInfo {
+    /// Body (and URDF link) name.
+    pub name: String,
+    /// MuJoCo body index.
+    pub index: usize,
+    /// Parent body name (`world` for the root).
+    pub parent: String,
+    /// Origin of the MuJoCo body frame in the URDF link frame (minus the last joint anchor).
+    pub body_origin: [f64; 3],
+    /// Mass (kg).
+    pub mass: f64,
+}
+
+/// A MuJoCo joint.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointInfo {
+    /// Joint name (also the URDF joint's).
+    pub name: String,
+    /// `free`, `slide` or `hinge`.
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// The body it moves.
+    pub body: String,
+    /// Index in `qpos`.
+    pub qpos_address: usize,
+    /// Index in `qvel`.
+    pub dof_address: usize,
+    /// `qpos0` entries (1, or 7 for a free joint).
+    pub qpos0: Vec<f64>,
+    /// Anchor in the body frame.
+    pub anchor: [f64; 3],
+    /// Axis in the body frame.
+    pub axis: [f64; 3],
+    /// Whether the range is enforced.
+    pub limited: bool,
+    /// Range in `qpos` units.
+    pub range: [f64; 2],
+    /// Rotor inertia added to the mass matrix diagonal.
+    pub armature: f64,
+    /// Viscous damping.
+    pub damping: f64,
+    /// Dry friction.
+    pub frictionloss: f64,
+    /// Spring stiffness.
+    pub stiffness: f64,
+    /// Spring rest position in `qpos` units.
+    pub springref: Vec<f64>,
+    /// Limit softness (reference only).
+    pub solref_limit: Vec<f64>,
+    /// Limit impedance (reference only).
+    pub solimp_limit: Vec<f64>,
+    /// Limit margin.
+    pub margin: f64,
+}
+
+/// A MuJoCo motor actuator.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorInfo {
+    /// Actuator name.
+    pub name: String,
+    /// The joint it drives.
+    pub joint: String,
+    /// Gear: generalized force per unit of control.
+    pub gear: f64,
+    /// Control range.
+    pub ctrlrange: [f64; 2],
+    /// Whether the control is clamped to its range.
+    pub ctrllimited: bool,
+}
+
+/// A MuJoCo geom.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GeomInfo {
+    /// Geom (and URDF collision) name.
+    pub name: String,
+    /// The body it belongs to.
+    pub body: String,
+    /// `plane`, `sphere`, `capsule` or `box`.
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// MuJoCo size parameters.
+    pub size: [f64; 3],
+    /// Position in the body frame.
+    pub pos: [f64; 3],
+    /// Orientation in the body frame (w, x, y, z).
+    pub quat: [f64; 4],
+    /// Sliding, torsional, rolling friction.
+    pub friction: [f64; 3],
+    /// Contact type bits.
+    pub contype: u32,
+    /// Contact affinity bits.
+    pub conaffinity: u32,
+    /// Contact dimensionality.
+    pub condim: u32,
+    /// Contact margin.
+    pub margin: f64,
+    /// Contact softness (reference only).
+    pub solref: Vec<f64>,
+    /// Contact impedance (reference only).
+    pub solimp: Vec<f64>,
+}
+
+/// A MuJoCo site.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SiteInfo {
+    /// Site name.
+    pub name: String,
+    /// The body it is fixed to.
+    pub body: String,
+    /// Position in the body frame.
+    pub pos: [f64; 3],
+}
+
+macro_rules! embedded {
+    ($name:literal) => {
+        (
+            include_str!(concat!("../../../models/", $name, ".urdf")),
+            include_str!(concat!("../../../models/", $name, ".toml")),
+        )
+    };
+}
+
+impl Model {
+    /// The committed model of `task`, embedded in the binary.
+    pub fn builtin(task: TaskId) -> Result<Self> {
+        let (urdf, toml) = match task {
+            TaskId::Hopper => embedded!("hopper"),
+            TaskId::Walker2d => embedded!("walker2d"),
+            TaskId::HalfCheetah => embedded!("half_cheetah"),
+            TaskId::Ant => embedded!("ant"),
+            TaskId::Humanoid => embedded!("humanoid"),
+            TaskId::InvertedDoublePendulum => embedded!("inverted_double_pendulum"),
+        };
+        Self::from_strings(urdf, toml, task.name())
+    }
+
+    /// A model from a URDF file and its companion TOML file.
+    pub fn from_files(urdf: &Path, companion: &Path) -> Result<Self> {
+        let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| Error::Model { what: p.display().to_string(), reason: e.to_string() });
+        Self::from_strings(&read(urdf)?, &read(companion)?, &urdf.display().to_string())
+    }
+
+    /// A model from the two files' contents; `what` names it in errors.
+    pub fn from_strings(urdf: &str, companion: &str, what: &str) -> Result<Self> {
+        let urdf = urdf_rs::read_from_string(urdf).map_err(|e| Error::Model { what: what.to_string(), reason: format!("URDF: {e}") })?;
+        let companion: Companion = toml::from_str(companion).map_err(|e| Error::Model { what: what.to_string(), reason: format!("companion TOML: {e}") })?;
+        let model = Self { urdf, companion };
+        model.validate(what)?;
+        Ok(model)
+    }
+
+    fn validate(&self, what: &str) -> Result<()> {
+        let bad = |reason: String| Err(Error::Model { what: what.to_string(), reason });
+        let c = &self.companion;
+        for j in &c.joint {
+            if j.kind != "free" && !self.urdf.joints.iter().any(|u| u.name == j.name) {
+                return bad(format!("joint `{}` of the companion file is not in the URDF", j.name));
+            }
+        }
+        for b in &c.body {
+            if !self.urdf.links.iter().any(|l| l.name == b.name) {
+                return bad(format!("body `{}` of the companion file has no URDF link", b.name));
+            }
+        }
+        for a in &c.actuator {
+            if !c.joint.iter().any(|j| j.name == a.joint) {
+                return bad(format!("actuator `{}` drives unknown joint `{}`", a.name, a.joint));
+            }
+        }
+        let nq: usize = c.joint.iter().map(|j| j.qpos0.len()).sum();
+        if nq != c.model.nq || c.actuator.len() != c.model.nu {
+            return bad(format!("nq/nu mismatch: joints give nq = {nq}, actuators {}, expected {} and {}", c.actuator.len(), c.model.nq, c.model.nu));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,7 @@
+//! Physics: the [`World`] (one Rapier multibody per model, MuJoCo's state layout) and the
+//! derived quantities the tasks read (body frames, centres of mass, `cinert`, `cvel`, sites).
+
+mod kinematics;
+mod world;
+
+pub use world::{PhysicsSettings, World};

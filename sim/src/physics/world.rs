@@ -1,0 +1,558 @@
+//! The simulated world: a model built as one Rapier multibody, with MuJoCo's state layout,
+//! actuation and contact filtering.
+
+use crate::error::{Error, Result};
+use crate::model::{GeomInfo, Model};
+use rapier3d::prelude::*;
+use std::collections::{HashMap, HashSet};
+
+/// Solver settings: where fidelity is traded against speed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PhysicsSettings {
+    /// Rapier substeps per MuJoCo timestep (default: 1).
+    pub substeps: usize,
+    /// Solver iterations per substep (default: 4).
+    pub solver_iterations: usize,
+    /// Contact natural frequency (Hz) of dynamic-dynamic contacts (default: Rapier's).
+    pub contact_frequency: Option<f32>,
+    /// Contact natural frequency (Hz) of contacts with the ground (default: Rapier's).
+    pub ground_contact_frequency: Option<f32>,
+}
+
+impl Default for PhysicsSettings {
+    fn default() -> Self {
+        Self { substeps: 1, solver_iterations: 4, contact_frequency: None, ground_contact_frequency: None }
+    }
+}
+
+/// How a MuJoCo joint maps onto the multibody.
+#[derive(Clone, Debug)]
+pub(crate) struct JointMap {
+    pub kind: JointKind,
+    pub qpos_address: usize,
+    pub dof_address: usize,
+    /// Index of the joint's first degree of freedom in Rapier's generalized velocity.
+    pub rapier_dof: usize,
+    /// Multibody link id of the joint's child link.
+    pub link: usize,
+    /// The child link's rigid body and its parent link's rigid body.
+    pub child: RigidBodyHandle,
+    pub parent: RigidBodyHandle,
+    /// Joint axis in the child link frame.
+    pub axis: Vector,
+    pub qpos0: f64,
+}
+
+/// A MuJoCo joint type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum JointKind {
+    Free,
+    Slide,
+    Hinge,
+}
+
+/// A MuJoCo body's place in the world.
+#[derive(Clone, Debug)]
+pub(crate) struct BodyMap {
+    pub handle: RigidBodyHandle,
+    /// MuJoCo body frame origin in the link frame.
+    pub origin: Vector,
+    pub mass: f64,
+    /// Index (into the body list) of the body's top-level ancestor below the world.
+    pub root: usize,
+}
+
+/// Excludes MuJoCo's filtered pairs: a body and its parent body, unless the parent is the world.
+struct ContactFilter {
+    excluded: HashSet<(RigidBodyHandle, RigidBodyHandle)>,
+}
+
+impl PhysicsHooks for ContactFilter {
+    fn filter_contact_pair(&self, ctx: &PairFilterContext) -> Option<SolverFlags> {
+        match (ctx.rigid_body1, ctx.rigid_body2) {
+            (Some(a), Some(b)) if a == b || self.excluded.contains(&(a, b)) || self.excluded.contains(&(b, a)) => None,
+            _ => Some(SolverFlags::COMPUTE_RIGID_IMPULSES),
+        }
+    }
+}
+
+/// A model simulated on a Rapier multibody, with state in MuJoCo's order and conventions.
+pub struct World {
+    model: Model,
+    settings: PhysicsSettings,
+    pw: PhysicsWorld,
+    hooks: ContactFilter,
+    pub(crate) joints: Vec<JointMap>,
+    pub(crate) bodies: Vec<BodyMap>,
+    multibody: MultibodyIndex,
+    ctrl: Vec<f64>,
+    actuator_joint: Vec<usize>,
+    nq: usize,
+    nv: usize,
+}
+
+fn v3(a: [f64; 3]) -> Vector {
+    Vector::new(a[0] as f32, a[1] as f32, a[2] as f32)
+}
+
+fn urdf_pose(p: &urdf_rs::Pose) -> Pose {
+    Pose::from_parts(
+        Vector::new(p.xyz[0] as f32, p.xyz[1] as f32, p.xyz[2] as f32),
+        Rotation::from_euler(glamx::EulerRot::ZYX, p.rpy[2] as f32, p.rpy[1] as f32, p.rpy[0] as f32),
+    )
+}
+
+fn groups(g: &GeomInfo) -> InteractionGroups {
+    InteractionGroups::new(Group::from_bits_truncate(g.contype), Group::from_bits_truncate(g.conaffinity), InteractionTestMode::Or)
+}
+
+impl World {
+    /// Builds the world of `model` at its reference configuration (`qpos0`, zero velocity).
+    pub fn new(model: Model, settings: PhysicsSettings) -> Result<Self> {
+        let c = &model.companion;
+        let bad = |reason: String| Error::Model { what: c.model.name.clone(), reason };
+        let mut pw = PhysicsWorld::new();
+        pw.gravity = v3(c.model.gravity);
+        let params = &mut pw.integration_parameters;
+        params.dt = c.model.timestep as f32;
+        params.num_solver_iterations = settings.solver_iterations.max(1);
+        if let Some(f) = settings.contact_frequency {
+            params.contact_softness.natural_frequency = f;
+        }
+        if let Some(f) = settings.ground_contact_frequency {
+            params.static_contact_softness.natural_frequency = f;
+        }
+
+        let urdf = &model.urdf;
+        let geom_by_name: HashMap<&str, &GeomInfo> = c.geom.iter().map(|g| (g.name.as_str(), g)).collect();
+        // Link poses at the reference configuration, from the root down.
+        let parent_joint: HashMap<&str, &urdf_rs::Joint> = urdf.joints.iter().map(|j| (j.child.link.as_str(), j)).collect();
+        let mut pose: HashMap<String, Pose> = HashMap::new();
+        fn pose_of(name: &str, parent_joint: &HashMap<&str, &urdf_rs::Joint>, pose: &mut HashMap<String, Pose>) -> Pose {
+            if let Some(p) = pose.get(name) {
+                return *p;
+            }
+            let p = match parent_joint.get(name) {
+                Some(j) => pose_of(&j.parent.link, parent_joint, pose) * urdf_pose(&j.origin),
+                None => Pose::IDENTITY,
+            };
+            pose.insert(name.to_string(), p);
+            p
+        }
+
+        // Rigid bodies and colliders: the world link is fixed and carries the floor.
+        let mut handle: HashMap<String, RigidBodyHandle> = HashMap::new();
+        for link in &urdf.links {
+            let p = pose_of(&link.name, &parent_joint, &mut pose);
+            let is_world = link.name == "world";
+            let mut rb = if is_world { RigidBodyBuilder::fixed() } else { RigidBodyBuilder::dynamic() }
+                .pose(p)
+                .linear_damping(0.0)
+                .angular_damping(0.0)
+                .can_sleep(false);
+            let i = &link.inertial;
+            let mass_props = (!is_world && i.mass.value > 0.0).then(|| {
+                let t = &i.inertia;
+                let m = glamx::Mat3::from_cols_array(&[
+                    t.ixx as f32, t.ixy as f32, t.ixz as f32, t.ixy as f32, t.iyy as f32, t.iyz as f32, t.ixz as f32, t.iyz as f32, t.izz as f32,
+                ]);
+                let com = Vector::new(i.origin.xyz[0] as f32, i.origin.xyz[1] as f32, i.origin.xyz[2] as f32);
+                MassProperties::with_inertia_matrix(com, i.mass.value as f32, m)
+            });
+            if let Some(mp) = mass_props {
+                rb = rb.additional_mass_properties(mp);
+            }
+            let h = pw.insert_body(rb);
+            handle.insert(link.name.clone(), h);
+            for col in &link.collision {
+                let name = col.name.as_deref().unwrap_or("");
+                let g = geom_by_name.get(name).ok_or_else(|| bad(format!("collision `{name}` has no geom in the companion file")))?;
+                let shape = match &col.geometry {
+                    urdf_rs::Geometry::Capsule { radius, length } => SharedShape::capsule_z(*length as f32 / 2.0, *radius as f32),
+                    urdf_rs::Geometry::Sphere { radius } => SharedShape::ball(*radius as f32),
+                    urdf_rs::Geometry::Box { size } => SharedShape::cuboid(size[0] as f32 / 2.0, size[1] as f32 / 2.0, size[2] as f32 / 2.0),
+                    other => return Err(bad(format!("collision `{name}` has unsupported geometry {other:?}"))),
+                };
+                let collider = ColliderBuilder::new(shape)
+                    .position(urdf_pose(&col.origin))
+                    .density(0.0)
+                    .friction(g.friction[0] as f32)
+                    .friction_combine_rule(CoefficientCombineRule::Max)
+                    .collision_groups(groups(g))
+                    .active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS);
+                pw.insert_collider(collider, Some(h));
+            }
+            if let Some(mp) = mass_props {
+                // Colliders inserted after the body reset its mass properties: set them again.
+                let body = &mut pw.bodies[h];
+                body.set_additional_mass_properties(mp, false);
+                body.recompute_mass_properties_from_colliders(&pw.colliders);
+            }
+            if is_world {
+                for g in c.geom.iter().filter(|g| g.kind == "plane") {
+                    let floor = ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Z))
+                        .friction(g.friction[0] as f32)
+                        .friction_combine_rule(CoefficientCombineRule::Max)
+                        .collision_groups(groups(g));
+                    pw.insert_collider(floor, Some(h));
+                }
+            }
+        }
+
+        // Joints, parents before children (URDF order is not guaranteed to be).
+        let mut inserted: HashSet<&str> = HashSet::new();
+        let mut joint_handle: HashMap<&str, MultibodyJointHandle> = HashMap::new();
+        let mut remaining: Vec<&urdf_rs::Joint> = urdf.joints.iter().collect();
+        let mut any_handle = None;
+        while !remaining.is_empty() {
+            let before = remaining.len();
+            remaining.retain(|j| {
+                let parent_ready = j.parent.link == "world" || inserted.contains(j.parent.link.as_str()) || !parent_joint.contains_key(j.parent.link.as_str());
+                if !parent_ready {
+                    return true;
+                }
+                inserted.insert(j.child.link.as_str());
+                if matches!(j.joint_type, urdf_rs::JointType::Floating) {
+                    return false; // a free root: the child is the multibody's dynamic root
+                }
+                let axis = Vector::new(j.axis.xyz[0] as f32, j.axis.xyz[1] as f32, j.axis.xyz[2] as f32).normalize_or_zero();
+                let origin = urdf_pose(&j.origin);
+                let (mask, lim_axis) = match j.joint_type {
+                    urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => (JointAxesMask::LOCKED_REVOLUTE_AXES, Some(JointAxis::AngX)),
+                    urdf_rs::JointType::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, Some(JointAxis::LinX)),
+                    _ => (JointAxesMask::LOCKED_FIXED_AXES, None),
+                };
+                let basis = if axis == Vector::ZERO { Rotation::IDENTITY } else { GenericJoint::complete_ang_frame(axis) };
+                let mut b = GenericJointBuilder::new(mask)
+                    .local_frame1(origin * Pose::from_rotation(basis))
+                    .local_frame2(Pose::from_rotation(basis))
+                    .contacts_enabled(false);
+                if let (Some(ax), urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic) = (lim_axis, &j.joint_type) {
+                    if j.limit.lower > -1e29 || j.limit.upper < 1e29 {
+                        b = b.limits(ax, [j.limit.lower as f32, j.limit.upper as f32]);
+                    }
+                }
+                let h = pw.insert_multibody_joint(handle[&j.parent.link], handle[&j.child.link], b.build());
+                if let Some(h) = h {
+                    joint_handle.insert(j.name.as_str(), h);
+                    any_handle = Some(h);
+                }
+                false
+            });
+            if remaining.len() == before {
+                return Err(bad("the URDF joints do not form a tree".into()));
+            }
+        }
+
+        // The multibody and its MuJoCo layout.
+        let first_body = &c.body[0].name;
+        let link_id = |pw: &PhysicsWorld, name: &str| pw.multibody_joints.rigid_body_link(handle[name]).map(|l| (l.multibody, l.id));
+        let (multibody, _) = link_id(&pw, first_body).ok_or_else(|| bad("the first body is not part of a multibody".into()))?;
+        let _ = any_handle;
+        {
+            let mb = pw.multibody_joints.get_multibody_mut(multibody).expect("multibody exists");
+            mb.set_self_contacts_enabled(true);
+            mb.forward_kinematics(&pw.bodies, true);
+        }
+        let mut joints = Vec::new();
+        let link_of_joint: HashMap<&str, &str> = urdf.joints.iter().map(|j| (j.name.as_str(), j.child.link.as_str())).collect();
+        let parent_of_link: HashMap<&str, &str> = urdf.joints.iter().map(|j| (j.child.link.as_str(), j.parent.link.as_str())).collect();
+        for j in &c.joint {
+            let kind = match j.kind.as_str() {
+                "free" => JointKind::Free,
+                "slide" => JointKind::Slide,
+                "hinge" => JointKind::Hinge,
+                k => return Err(bad(format!("joint `{}` has unsupported type `{k}`", j.name))),
+            };
+            let child_link = if kind == JointKind::Free { j.body.as_str() } else { link_of_joint[j.name.as_str()] };
+            let (mbi, link) = link_id(&pw, child_link).ok_or_else(|| bad(format!("joint `{}` is not in the multibody", j.name)))?;
+            if mbi != multibody {
+                return Err(bad(format!("joint `{}` is in a second multibody", j.name)));
+            }
+            let mb = pw.multibody_joints.get_multibody(multibody).expect("multibody exists");
+            let rapier_dof = mb.link(link).expect("link exists").assembly_id();
+            let parent = parent_of_link.get(child_link).map(|p| handle[*p]).unwrap_or(handle[child_link]);
+            joints.push(JointMap {
+                kind,
+                qpos_address: j.qpos_address,
+                dof_address: j.dof_address,
+                rapier_dof,
+                link,
+                child: handle[child_link],
+                parent,
+                axis: v3(j.axis),
+                qpos0: j.qpos0[0],
+            });
+        }
+        let _ = joint_handle;
+        // Per-dof passive terms: zero Rapier's default angular damping first.
+        {
+            let mb = pw.multibody_joints.get_multibody_mut(multibody).expect("multibody exists");
+            let n = mb.ndofs();
+            if mb.damping().len() != n || mb.armature().len() != n || mb.frictions().len() != n {
+                return Err(bad(format!("multibody per-dof arrays do not have its {n} dofs")));
+            }
+            mb.damping_mut().fill(0.0);
+            mb.armature_mut().fill(0.0);
+            mb.frictions_mut().fill(0.0);
+            for (jm, ji) in joints.iter().zip(&c.joint) {
+                if jm.kind == JointKind::Free {
+                    continue;
+                }
+                mb.damping_mut()[jm.rapier_dof] = ji.damping as f32;
+                mb.armature_mut()[jm.rapier_dof] = ji.armature as f32;
+                mb.frictions_mut()[jm.rapier_dof] = ji.frictionloss as f32;
+                if ji.stiffness != 0.0 {
+                    let axis = if jm.kind == JointKind::Hinge { 3 } else { 0 };
+                    let rest = (ji.springref[0] - ji.qpos0[0]) as f32;
+                    mb.link_mut(jm.link).expect("link exists").joint.set_spring(axis, ji.stiffness as f32, rest);
+                }
+            }
+        }
+
+        // MuJoCo bodies, and the contact exclusions of MuJoCo's parent filter.
+        let index_of: HashMap<&str, usize> = c.body.iter().enumerate().map(|(i, b)| (b.name.as_str(), i)).collect();
+        let mut bodies = Vec::new();
+        for b in &c.body {
+            let mut root = index_of[b.name.as_str()];
+            while c.body[root].parent != "world" {
+                root = index_of[c.body[root].parent.as_str()];
+            }
+            bodies.push(BodyMap { handle: handle[&b.name], origin: v3(b.body_origin), mass: b.mass, root });
+        }
+        let mut excluded = HashSet::new();
+        for b in &c.body {
+            if b.parent != "world" {
+                excluded.insert((handle[&b.name], handle[&b.parent]));
+            }
+        }
+        let actuator_joint = c
+            .actuator
+            .iter()
+            .map(|a| c.joint.iter().position(|j| j.name == a.joint).expect("validated"))
+            .collect();
+        let (nq, nv, nu) = (c.model.nq, c.model.nv, c.model.nu);
+        let mut world = Self { model, settings, pw, hooks: ContactFilter { excluded }, joints, bodies, multibody, ctrl: vec![0.0; nu], actuator_joint, nq, nv };
+        let qpos0: Vec<f64> = world.model.companion.joint.iter().flat_map(|j| j.qpos0.clone()).collect();
+        world.write_state(&qpos0, &vec![0.0; nv]);
+        Ok(world)
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+    /// Size of `qpos`.
+    pub fn nq(&self) -> usize {
+        self.nq
+    }
+    /// Size of `qvel`.
+    pub fn nv(&self) -> usize {
+        self.nv
+    }
+    /// Number of actuators.
+    pub fn nu(&self) -> usize {
+        self.ctrl.len()
+    }
+    /// Physics timestep (s).
+    pub fn timestep(&self) -> f64 {
+        self.model.companion.model.timestep
+    }
+
+    pub(crate) fn multibody(&self) -> &Multibody {
+        self.pw.multibody_joints.get_multibody(self.multibody).expect("multibody exists")
+    }
+
+    pub(crate) fn bodies_set(&self) -> &RigidBodySet {
+        &self.pw.bodies
+    }
+
+    /// `com − origin` of a body, in world axes.
+    fn root_com_offset(&self, body: RigidBodyHandle) -> Vector {
+        let rb = &self.pw.bodies[body];
+        rb.center_of_mass() - rb.position().translation
+    }
+
+    pub(crate) fn link_of(&self, body: RigidBodyHandle) -> usize {
+        self.pw.multibody_joints.rigid_body_link(body).expect("every body is a multibody link").id
+    }
+
+    /// `qpos` in MuJoCo's order and conventions (free joint: position, quaternion w-x-y-z).
+    pub fn qpos(&self) -> Vec<f64> {
+        let mb = self.multibody();
+        let mut q = vec![0.0; self.nq];
+        for j in &self.joints {
+            let joint = &mb.link(j.link).expect("link exists").joint;
+            let c = joint.coords();
+            match j.kind {
+                JointKind::Free => {
+                    let r = joint.joint_rot();
+                    q[j.qpos_address..j.qpos_address + 7].copy_from_slice(&[c[0] as f64, c[1] as f64, c[2] as f64, r.w as f64, r.x as f64, r.y as f64, r.z as f64]);
+                }
+                JointKind::Slide => q[j.qpos_address] = c[0] as f64 + j.qpos0,
+                JointKind::Hinge => q[j.qpos_address] = c[3] as f64 + j.qpos0,
+            }
+        }
+        q
+    }
+
+    /// `qvel` in MuJoCo's order (free joint: linear velocity of the body origin in world axes,
+    /// angular velocity in body axes).
+    pub fn qvel(&self) -> Vec<f64> {
+        let mb = self.multibody();
+        let gv = mb.generalized_velocity();
+        let mut v = vec![0.0; self.nv];
+        for j in &self.joints {
+            let d = j.rapier_dof;
+            match j.kind {
+                JointKind::Free => {
+                    // Rapier's root velocity is its centre of mass's; MuJoCo's is the body origin's.
+                    let rot = mb.link(j.link).expect("link exists").joint.joint_rot();
+                    let w_world = Vector::new(gv[d + 3], gv[d + 4], gv[d + 5]);
+                    let lin = Vector::new(gv[d], gv[d + 1], gv[d + 2]) - w_world.cross(self.root_com_offset(j.child));
+                    let w = rot.inverse() * w_world;
+                    v[j.dof_address..j.dof_address + 6].copy_from_slice(&[lin.x as f64, lin.y as f64, lin.z as f64, w.x as f64, w.y as f64, w.z as f64]);
+                }
+                _ => v[j.dof_address] = gv[d] as f64,
+            }
+        }
+        v
+    }
+
+    /// Sets the whole simulator state: positions, velocities, and a fresh solver (no warm start,
+    /// no contact cache), so the next step depends on `(qpos, qvel, ctrl)` alone.
+    pub fn set_state(&mut self, qpos: &[f64], qvel: &[f64]) -> Result<()> {
+        check("qpos", qpos, self.nq)?;
+        check("qvel", qvel, self.nv)?;
+        let ctrl = self.ctrl.clone();
+        *self = World::new(self.model.clone(), self.settings)?;
+        self.ctrl = ctrl;
+        self.write_state(qpos, qvel);
+        Ok(())
+    }
+
+    fn write_state(&mut self, qpos: &[f64], qvel: &[f64]) {
+        let joints = self.joints.clone();
+        let mb = self.pw.multibody_joints.get_multibody_mut(self.multibody).expect("multibody exists");
+        let mut disp = vec![0.0f32; mb.ndofs()];
+        for j in &joints {
+            let joint = &mb.link(j.link).expect("link exists").joint;
+            let c = joint.coords();
+            let d = j.rapier_dof;
+            match j.kind {
+                JointKind::Free => {
+                    let q = &qpos[j.qpos_address..j.qpos_address + 7];
+                    for k in 0..3 {
+                        disp[d + k] = q[k] as f32 - c[k];
+                    }
+                    let target = Rotation::from_xyzw(q[4] as f32, q[5] as f32, q[6] as f32, q[3] as f32).normalize();
+                    let delta = (target * joint.joint_rot().inverse()).to_scaled_axis();
+                    disp[d + 3..d + 6].copy_from_slice(&[delta.x, delta.y, delta.z]);
+                }
+                JointKind::Slide => disp[d] = (qpos[j.qpos_address] - j.qpos0) as f32 - c[0],
+                JointKind::Hinge => disp[d] = (qpos[j.qpos_address] - j.qpos0) as f32 - c[3],
+            }
+        }
+        mb.apply_displacements(&disp);
+        mb.forward_kinematics(&self.pw.bodies, false);
+        mb.update_rigid_bodies(&mut self.pw.bodies, true);
+        let com_offset = joints.iter().find(|j| j.kind == JointKind::Free).map(|j| self.root_com_offset(j.child));
+        let mb = self.pw.multibody_joints.get_multibody_mut(self.multibody).expect("multibody exists");
+        let rot_of_root = joints.iter().find(|j| j.kind == JointKind::Free).map(|j| mb.link(j.link).expect("link").joint.joint_rot());
+        let mut gv = mb.generalized_velocity_mut();
+        for j in &joints {
+            let d = j.rapier_dof;
+            match j.kind {
+                JointKind::Free => {
+                    let v = &qvel[j.dof_address..j.dof_address + 6];
+                    let w = rot_of_root.expect("free joint") * Vector::new(v[3] as f32, v[4] as f32, v[5] as f32);
+                    let lin = Vector::new(v[0] as f32, v[1] as f32, v[2] as f32) + w.cross(com_offset.expect("free joint"));
+                    gv[d] = lin.x;
+                    gv[d + 1] = lin.y;
+                    gv[d + 2] = lin.z;
+                    gv[d + 3] = w.x;
+                    gv[d + 4] = w.y;
+                    gv[d + 5] = w.z;
+                }
+                _ => gv[d] = qvel[j.dof_address] as f32,
+            }
+        }
+    }
+
+    /// Sets the controls (MuJoCo's `ctrl`, unclipped; the actuators clamp to their ranges).
+    pub fn set_ctrl(&mut self, ctrl: &[f64]) -> Result<()> {
+        check("ctrl", ctrl, self.ctrl.len())?;
+        self.ctrl.copy_from_slice(ctrl);
+        Ok(())
+    }
+
+    /// The generalized actuator force in `qvel` order (MuJoCo's `qfrc_actuator`).
+    pub fn qfrc_actuator(&self) -> Vec<f64> {
+        let mut f = vec![0.0; self.nv];
+        for (a, (&j, &u)) in self.model.companion.actuator.iter().zip(self.actuator_joint.iter().zip(&self.ctrl)) {
+            let u = if a.ctrllimited { u.clamp(a.ctrlrange[0], a.ctrlrange[1]) } else { u };
+            f[self.joints[j].dof_address] += a.gear * u;
+        }
+        f
+    }
+
+    /// One physics step of `timestep`.
+    pub fn step(&mut self) -> Result<()> {
+        let forces = self.qfrc_actuator();
+        for rb in self.pw.bodies.iter_mut() {
+            rb.1.reset_forces(false);
+            rb.1.reset_torques(false);
+        }
+        // A joint torque as equal and opposite body torques (a force along a slide).
+        for j in &self.joints {
+            let tau = forces[j.dof_address] as f32;
+            if tau == 0.0 || j.kind == JointKind::Free {
+                continue;
+            }
+            let axis = *self.pw.bodies[j.child].rotation() * j.axis;
+            let parent_dynamic = self.pw.bodies[j.parent].is_dynamic();
+            match j.kind {
+                JointKind::Hinge => {
+                    self.pw.bodies[j.child].add_torque(axis * tau, false);
+                    if parent_dynamic {
+                        self.pw.bodies[j.parent].add_torque(-axis * tau, false);
+                    }
+                }
+                _ => {
+                    self.pw.bodies[j.child].add_force(axis * tau, false);
+                    if parent_dynamic {
+                        self.pw.bodies[j.parent].add_force(-axis * tau, false);
+                    }
+                }
+            }
+        }
+        let substeps = self.settings.substeps.max(1);
+        let dt = self.timestep() as f32 / substeps as f32;
+        self.pw.integration_parameters.dt = dt;
+        for _ in 0..substeps {
+            self.pw.step_with_events(&self.hooks, &());
+        }
+        if self.qpos().iter().chain(self.qvel().iter()).any(|v| !v.is_finite()) {
+            return Err(Error::Diverged(format!("{}: non-finite state after a step", self.model.companion.model.name)));
+        }
+        Ok(())
+    }
+
+    /// One control step: `frame_skip` physics steps with the current controls.
+    pub fn control_step(&mut self) -> Result<()> {
+        for _ in 0..self.model.companion.model.frame_skip {
+            self.step()?;
+        }
+        Ok(())
+    }
+}
+
+fn check(what: &str, v: &[f64], n: usize) -> Result<()> {
+    if v.len() != n {
+        return Err(Error::BadInput { what: what.into(), reason: format!("has {} entries, expected {n}", v.len()) });
+    }
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(Error::BadInput { what: what.into(), reason: format!("entry {i} is {}, expected a finite number", v[i]) });
+    }
+    Ok(())
+}
