@@ -143,3 +143,57 @@ impl World {
             .collect()
     }
 }
+
+impl World {
+    /// The lowest point of any body geom that can touch the floor (m): how far the model sinks
+    /// into the ground (geoms that MuJoCo's filter keeps off the floor may pass through it).
+    pub fn lowest_geom_point(&self) -> f64 {
+        let floor = self.model().companion.geom.iter().find(|g| g.kind == "plane");
+        let mut lowest = f64::INFINITY;
+        for b in &self.bodies {
+            for &ch in self.bodies_set()[b.handle].colliders() {
+                let co = &self.colliders_set()[ch];
+                let touches = floor.is_some_and(|f| {
+                    let g = co.collision_groups();
+                    (g.memberships.bits() & f.conaffinity) != 0 || (f.contype & g.filter.bits()) != 0
+                });
+                if touches {
+                    lowest = lowest.min(co.compute_aabb().mins.z as f64);
+                }
+            }
+        }
+        lowest
+    }
+}
+
+impl World {
+    /// Each body's mass, centre of mass in its link frame and inertia about it in body axes
+    /// (row-major 3×3), as Rapier holds them.
+    pub fn body_inertials(&self) -> Vec<(f64, [f64; 3], [f64; 9])> {
+        self.bodies
+            .iter()
+            .map(|b| {
+                let mp = self.bodies_set()[b.handle].mass_properties().local_mprops;
+                let f = mp.principal_inertia_local_frame;
+                let r = glamx::DMat3::from_quat(glamx::DQuat::from_xyzw(f.x as f64, f.y as f64, f.z as f64, f.w as f64));
+                let p = mp.principal_inertia();
+                let i = r * glamx::DMat3::from_diagonal(glamx::DVec3::new(p.x as f64, p.y as f64, p.z as f64)) * r.transpose();
+                let com = mp.local_com;
+                (mp.mass() as f64, [com.x as f64, com.y as f64, com.z as f64], i.transpose().to_cols_array())
+            })
+            .collect()
+    }
+
+    /// Per-dof damping and armature in MuJoCo's `qvel` order, as the multibody holds them.
+    pub fn dof_damping_armature(&self) -> (Vec<f64>, Vec<f64>) {
+        let mb = self.multibody();
+        let (mut d, mut a) = (vec![0.0; self.nv()], vec![0.0; self.nv()]);
+        for j in &self.joints {
+            if j.kind != super::world::JointKind::Free {
+                d[j.dof_address] = mb.damping()[j.rapier_dof] as f64;
+                a[j.dof_address] = mb.armature()[j.rapier_dof] as f64;
+            }
+        }
+        (d, a)
+    }
+}

@@ -25,6 +25,15 @@ impl Default for PhysicsSettings {
     }
 }
 
+impl PhysicsSettings {
+    /// The defaults for a model with physics timestep `timestep`: Rapier steps of at most 4 ms
+    /// (3 substeps for the 10 ms tasks, 1 for the others), which keeps contacts within about a
+    /// centimetre of the surface under random actions.
+    pub fn for_timestep(timestep: f64) -> Self {
+        Self { substeps: (timestep / 0.004 - 1e-9).ceil().max(1.0) as usize, ..Self::default() }
+    }
+}
+
 /// How a MuJoCo joint maps onto the multibody.
 #[derive(Clone, Debug)]
 pub(crate) struct JointMap {
@@ -122,6 +131,9 @@ impl World {
         if let Some(f) = settings.ground_contact_frequency {
             params.static_contact_softness.natural_frequency = f;
         }
+        // MuJoCo's contacts are critically damped (solref damping ratio 1); Rapier's default ζ = 10
+        // lets hard impacts sink centimetres into the floor before they are pushed out.
+        params.static_contact_softness.damping_ratio = 1.0;
 
         let urdf = &model.urdf;
         let geom_by_name: HashMap<&str, &GeomInfo> = c.geom.iter().map(|g| (g.name.as_str(), g)).collect();
@@ -152,12 +164,19 @@ impl World {
                 .can_sleep(false);
             let i = &link.inertial;
             let mass_props = (!is_world && i.mass.value > 0.0).then(|| {
+                // Principal axes in f64: f32 eigenvectors of near-degenerate inertias lose 1e-5.
                 let t = &i.inertia;
-                let m = glamx::Mat3::from_cols_array(&[
-                    t.ixx as f32, t.ixy as f32, t.ixz as f32, t.ixy as f32, t.iyy as f32, t.iyz as f32, t.ixz as f32, t.iyz as f32, t.izz as f32,
-                ]);
+                let m = rapier3d::na::Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz);
+                let mut eig = m.symmetric_eigen();
+                if eig.eigenvectors.determinant() < 0.0 {
+                    eig.eigenvectors.swap_columns(1, 2);
+                    eig.eigenvalues.swap_rows(1, 2);
+                }
+                let q = rapier3d::na::UnitQuaternion::from_matrix(&eig.eigenvectors);
+                let frame = Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32);
+                let principal = Vector::new(eig.eigenvalues[0] as f32, eig.eigenvalues[1] as f32, eig.eigenvalues[2] as f32);
                 let com = Vector::new(i.origin.xyz[0] as f32, i.origin.xyz[1] as f32, i.origin.xyz[2] as f32);
-                MassProperties::with_inertia_matrix(com, i.mass.value as f32, m)
+                MassProperties::with_principal_inertia_frame(com, i.mass.value as f32, principal, frame)
             });
             if let Some(mp) = mass_props {
                 rb = rb.additional_mass_properties(mp);
@@ -338,6 +357,12 @@ impl World {
         Ok(world)
     }
 
+    /// The world of `model` with [`PhysicsSettings::for_timestep`].
+    pub fn for_model(model: Model) -> Result<Self> {
+        let settings = PhysicsSettings::for_timestep(model.companion.model.timestep);
+        Self::new(model, settings)
+    }
+
     /// The model.
     pub fn model(&self) -> &Model {
         &self.model
@@ -371,6 +396,10 @@ impl World {
     fn root_com_offset(&self, body: RigidBodyHandle) -> Vector {
         let rb = &self.pw.bodies[body];
         rb.center_of_mass() - rb.position().translation
+    }
+
+    pub(crate) fn colliders_set(&self) -> &ColliderSet {
+        &self.pw.colliders
     }
 
     pub(crate) fn link_of(&self, body: RigidBodyHandle) -> usize {
