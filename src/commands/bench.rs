@@ -28,12 +28,24 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 200)]
         updates: usize,
     },
+    /// Physics steps per second of a task's model on one core, contacts active: uniform random
+    /// controls, reset to the reference state every 1000 control steps.
+    Sim {
+        /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum (or a Gymnasium id).
+        #[arg(long)]
+        env: String,
+        /// Physics steps to time.
+        #[arg(long, default_value_t = 20_000)]
+        steps: usize,
+    },
 }
 
 /// Runs a benchmark.
+#[allow(clippy::needless_pass_by_value)]
 pub fn run(cmd: BenchCommand) -> Result<()> {
     match cmd {
         BenchCommand::Update { algo, env, threads, updates } => bench_update(&algo, &env, threads, updates),
+        BenchCommand::Sim { env, steps } => bench_sim(&env, steps),
     }
 }
 
@@ -68,5 +80,34 @@ fn bench_update(algo: &str, env: &str, threads: usize, updates: usize) -> Result
     }
     let rate = updates as f64 / start.elapsed().as_secs_f64();
     println!("{}", serde_json::json!({ "algo": algo.name(), "task": task.name(), "threads": threads, "updates_per_s": (rate * 10.0).round() / 10.0 }));
+    Ok(())
+}
+
+fn bench_sim(env: &str, steps: usize) -> Result<()> {
+    let task = TaskId::parse(env)?;
+    if steps == 0 {
+        bail!("--steps must be positive");
+    }
+    let model = sim::model::Model::builtin(task)?;
+    let ranges: Vec<[f64; 2]> = model.companion.actuator.iter().map(|a| a.ctrlrange).collect();
+    let frame_skip = model.companion.model.frame_skip;
+    let mut world = sim::physics::World::for_model(model)?;
+    let (qpos0, qvel0) = (world.qpos(), world.qvel());
+    let mut rng = seeded(0);
+    let start = Instant::now();
+    let mut done = 0;
+    while done < steps {
+        let ctrl: Vec<f64> = ranges.iter().map(|r| rng.random_range(r[0]..r[1])).collect();
+        world.set_ctrl(&ctrl)?;
+        for _ in 0..frame_skip {
+            world.step()?;
+        }
+        done += frame_skip;
+        if done % (1000 * frame_skip) == 0 {
+            world.set_state(&qpos0, &qvel0)?;
+        }
+    }
+    let rate = done as f64 / start.elapsed().as_secs_f64();
+    println!("{}", serde_json::json!({ "task": task.name(), "steps_per_s": rate.round() }));
     Ok(())
 }
