@@ -93,15 +93,11 @@ impl D3pc {
     }
 
     pub(crate) fn decomposed_nets(&self) -> Vec<(String, &TrainedNet)> {
-        let mut v = vec![("qd".to_string(), &self.qd.net)];
-        v.extend(self.critics.nets.iter().enumerate().map(|(j, n)| (format!("q{}", j + 1), n)));
-        v
+        super::with_critics(vec![("qd".to_string(), &self.qd.net)], &self.critics)
     }
 
     pub(crate) fn decomposed_nets_mut(&mut self) -> Vec<(String, &mut TrainedNet)> {
-        let mut v = vec![("qd".to_string(), &mut self.qd.net)];
-        v.extend(self.critics.nets.iter_mut().enumerate().map(|(j, n)| (format!("q{}", j + 1), n)));
-        v
+        super::with_critics_mut(vec![("qd".to_string(), &mut self.qd.net)], &mut self.critics)
     }
 }
 

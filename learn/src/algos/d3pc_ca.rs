@@ -93,16 +93,11 @@ impl Agent for D3pcCa {
     }
 
     fn scalars(&self) -> serde_json::Value {
-        serde_json::json!({ "updates": self.updates })
+        serde_json::to_value(super::UpdateCount { updates: self.updates }).expect("serialisable")
     }
 
     fn set_scalars(&mut self, value: &serde_json::Value) -> Result<()> {
-        #[derive(Deserialize)]
-        struct S {
-            updates: u64,
-        }
-        let s: S = super::parse_scalars(self.algo(), value)?;
-        self.updates = s.updates;
+        self.updates = super::parse_scalars::<super::UpdateCount>(self.algo(), value)?.updates;
         Ok(())
     }
 }

@@ -14,7 +14,7 @@ pub mod sd2pc;
 pub mod td3;
 pub mod td3_dq;
 
-use crate::components::TrainedNet;
+use crate::components::{Critics, TrainedNet};
 use crate::error::{Error, Result};
 use crate::replay_buffer::Batch;
 use crate::rng::SeededRng;
@@ -312,4 +312,22 @@ pub(crate) fn layer_sizes(obs_dim: usize, hidden: &[usize], out: usize) -> Vec<u
 /// Deserialises algorithm scalars, naming the algorithm on failure.
 pub(crate) fn parse_scalars<T: serde::de::DeserializeOwned>(algo: AlgoId, value: &serde_json::Value) -> Result<T> {
     serde_json::from_value(value.clone()).map_err(|e| Error::Config(format!("{} checkpoint scalars: {e}", algo.name())))
+}
+
+/// `nets` followed by the critics as `q1, q2, …`: the checkpoint names of an agent's networks.
+pub(crate) fn with_critics<'a>(mut nets: Vec<(String, &'a TrainedNet)>, critics: &'a Critics) -> Vec<(String, &'a TrainedNet)> {
+    nets.extend(critics.nets.iter().enumerate().map(|(j, n)| (format!("q{}", j + 1), n)));
+    nets
+}
+
+/// [`with_critics`], mutable.
+pub(crate) fn with_critics_mut<'a>(mut nets: Vec<(String, &'a mut TrainedNet)>, critics: &'a mut Critics) -> Vec<(String, &'a mut TrainedNet)> {
+    nets.extend(critics.nets.iter_mut().enumerate().map(|(j, n)| (format!("q{}", j + 1), n)));
+    nets
+}
+
+/// The scalar state of agents whose only counter is their update count (the actor delay).
+#[derive(Serialize, Deserialize)]
+pub(crate) struct UpdateCount {
+    pub updates: u64,
 }

@@ -181,15 +181,11 @@ impl Agent for Qpc {
     }
 
     fn nets(&self) -> Vec<(String, &TrainedNet)> {
-        let mut v = vec![("qd".to_string(), &self.qd.net), ("actor".to_string(), &self.actor.net)];
-        v.extend(self.critics.nets.iter().enumerate().map(|(j, n)| (format!("q{}", j + 1), n)));
-        v
+        super::with_critics(vec![("qd".to_string(), &self.qd.net), ("actor".to_string(), &self.actor.net)], &self.critics)
     }
 
     fn nets_mut(&mut self) -> Vec<(String, &mut TrainedNet)> {
-        let mut v = vec![("qd".to_string(), &mut self.qd.net), ("actor".to_string(), &mut self.actor.net)];
-        v.extend(self.critics.nets.iter_mut().enumerate().map(|(j, n)| (format!("q{}", j + 1), n)));
-        v
+        super::with_critics_mut(vec![("qd".to_string(), &mut self.qd.net), ("actor".to_string(), &mut self.actor.net)], &mut self.critics)
     }
 
     fn scalars(&self) -> serde_json::Value {

@@ -142,15 +142,11 @@ impl Agent for Sac {
     }
 
     fn nets(&self) -> Vec<(String, &TrainedNet)> {
-        let mut v = vec![("actor".to_string(), &self.actor)];
-        v.extend(self.critics.nets.iter().enumerate().map(|(j, n)| (format!("q{}", j + 1), n)));
-        v
+        super::with_critics(vec![("actor".to_string(), &self.actor)], &self.critics)
     }
 
     fn nets_mut(&mut self) -> Vec<(String, &mut TrainedNet)> {
-        let mut v = vec![("actor".to_string(), &mut self.actor)];
-        v.extend(self.critics.nets.iter_mut().enumerate().map(|(j, n)| (format!("q{}", j + 1), n)));
-        v
+        super::with_critics_mut(vec![("actor".to_string(), &mut self.actor)], &mut self.critics)
     }
 
     fn scalars(&self) -> serde_json::Value {

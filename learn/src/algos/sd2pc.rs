@@ -247,15 +247,11 @@ impl Agent for Sd2pc {
     }
 
     fn nets(&self) -> Vec<(String, &TrainedNet)> {
-        let mut v = vec![("policy".to_string(), &self.policy)];
-        v.extend(self.critics.nets.iter().enumerate().map(|(j, n)| (format!("q{}", j + 1), n)));
-        v
+        super::with_critics(vec![("policy".to_string(), &self.policy)], &self.critics)
     }
 
     fn nets_mut(&mut self) -> Vec<(String, &mut TrainedNet)> {
-        let mut v = vec![("policy".to_string(), &mut self.policy)];
-        v.extend(self.critics.nets.iter_mut().enumerate().map(|(j, n)| (format!("q{}", j + 1), n)));
-        v
+        super::with_critics_mut(vec![("policy".to_string(), &mut self.policy)], &mut self.critics)
     }
 
     fn scalars(&self) -> serde_json::Value {

@@ -131,28 +131,19 @@ impl Agent for Td3 {
     }
 
     fn nets(&self) -> Vec<(String, &TrainedNet)> {
-        let mut v = vec![("actor".to_string(), &self.actor.net)];
-        v.extend(self.critics.nets.iter().enumerate().map(|(j, n)| (format!("q{}", j + 1), n)));
-        v
+        super::with_critics(vec![("actor".to_string(), &self.actor.net)], &self.critics)
     }
 
     fn nets_mut(&mut self) -> Vec<(String, &mut TrainedNet)> {
-        let mut v = vec![("actor".to_string(), &mut self.actor.net)];
-        v.extend(self.critics.nets.iter_mut().enumerate().map(|(j, n)| (format!("q{}", j + 1), n)));
-        v
+        super::with_critics_mut(vec![("actor".to_string(), &mut self.actor.net)], &mut self.critics)
     }
 
     fn scalars(&self) -> serde_json::Value {
-        serde_json::json!({ "updates": self.updates })
+        serde_json::to_value(super::UpdateCount { updates: self.updates }).expect("serialisable")
     }
 
     fn set_scalars(&mut self, value: &serde_json::Value) -> Result<()> {
-        #[derive(Deserialize)]
-        struct S {
-            updates: u64,
-        }
-        let s: S = super::parse_scalars(self.id, value)?;
-        self.updates = s.updates;
+        self.updates = super::parse_scalars::<super::UpdateCount>(self.id, value)?.updates;
         Ok(())
     }
 }
