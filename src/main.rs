@@ -15,6 +15,13 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The simulator over JSON Lines: one answer `{"qpos", "qvel"}` per request line
+    /// `{"qpos"?, "qvel"?, "action"?}` on standard input.
+    Sim {
+        /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum (or a Gymnasium id).
+        #[arg(long)]
+        env: String,
+    },
     /// Speed measurements; each prints one JSON line.
     #[command(subcommand)]
     Bench(commands::bench::BenchCommand),
@@ -24,6 +31,7 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bench(b) => commands::bench::run(b),
+        Command::Sim { env } => commands::sim::run(&env),
     };
     if let Err(e) = result {
         eprintln!("d2pc: {e:#}");
