@@ -220,9 +220,7 @@ impl World {
 
         // Joints, parents before children (URDF order is not guaranteed to be).
         let mut inserted: HashSet<&str> = HashSet::new();
-        let mut joint_handle: HashMap<&str, MultibodyJointHandle> = HashMap::new();
         let mut remaining: Vec<&urdf_rs::Joint> = urdf.joints.iter().collect();
-        let mut any_handle = None;
         while !remaining.is_empty() {
             let before = remaining.len();
             remaining.retain(|j| {
@@ -251,11 +249,7 @@ impl World {
                         b = b.limits(ax, [j.limit.lower as f32, j.limit.upper as f32]);
                     }
                 }
-                let h = pw.insert_multibody_joint(handle[&j.parent.link], handle[&j.child.link], b.build());
-                if let Some(h) = h {
-                    joint_handle.insert(j.name.as_str(), h);
-                    any_handle = Some(h);
-                }
+                pw.insert_multibody_joint(handle[&j.parent.link], handle[&j.child.link], b.build());
                 false
             });
             if remaining.len() == before {
@@ -267,7 +261,6 @@ impl World {
         let first_body = &c.body[0].name;
         let link_id = |pw: &PhysicsWorld, name: &str| pw.multibody_joints.rigid_body_link(handle[name]).map(|l| (l.multibody, l.id));
         let (multibody, _) = link_id(&pw, first_body).ok_or_else(|| bad("the first body is not part of a multibody".into()))?;
-        let _ = any_handle;
         {
             let mb = pw.multibody_joints.get_multibody_mut(multibody).expect("multibody exists");
             mb.set_self_contacts_enabled(true);
@@ -303,7 +296,6 @@ impl World {
                 qpos0: j.qpos0[0],
             });
         }
-        let _ = joint_handle;
         // Per-dof passive terms: zero Rapier's default angular damping first.
         {
             let mb = pw.multibody_joints.get_multibody_mut(multibody).expect("multibody exists");
