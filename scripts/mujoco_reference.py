@@ -11,6 +11,13 @@ For each of the six tasks, writes `tests/golden/<task>.json` with
     one control step (`frame_skip` calls of `mj_step`) from it, starting from freshly reset data so
     the result depends on the state and action alone.
 
+  * `env_steps`: steps of Gymnasium's v5 task (`env.unwrapped`, random actions, termination ignored
+    where the task allows it), each with the state before and after, the action, what `step`
+    returned, and the observation, reward terms and health recomputed by Gymnasium's own functions
+    at the recorded states after `set_state` (+ `mj_rnePostConstraint` for the contact forces), the
+    reference the Rust task functions are compared with (TASKS.md §2: the returned observation lags
+    the state slightly under RK4).
+
 Versions are pinned in `scripts/requirements.txt`. Run from the repository root:
     python scripts/mujoco_reference.py
 """
@@ -129,6 +136,86 @@ def one_step_from(m, qpos, qvel, action, frame_skip):
     return kin, d.qpos.copy(), d.qvel.copy()
 
 
+GYM_IDS = {
+    "hopper": "Hopper-v5",
+    "walker2d": "Walker2d-v5",
+    "half_cheetah": "HalfCheetah-v5",
+    "ant": "Ant-v5",
+    "humanoid": "Humanoid-v5",
+    "inverted_double_pendulum": "InvertedDoublePendulum-v5",
+}
+ENV_SEEDS = [0, 1]
+ENV_STEPS = 60
+
+
+def x_position(task, env):
+    u = env.unwrapped
+    if task == "ant":
+        return float(u.data.body("torso").xpos[0])
+    if task == "humanoid":
+        from gymnasium.envs.mujoco.humanoid_v5 import mass_center
+
+        return float(mass_center(u.model, u.data)[0])
+    return float(u.data.qpos[0])
+
+
+def at_state(env, qpos, qvel, action):
+    u = env.unwrapped
+    u.data.ctrl[:] = action
+    u.set_state(qpos, qvel)
+    mujoco.mj_rnePostConstraint(u.model, u.data)
+
+
+def env_steps(task):
+    kwargs = {} if task in ("half_cheetah", "inverted_double_pendulum") else {"terminate_when_unhealthy": False}
+    env = gymnasium.make(GYM_IDS[task], **kwargs)
+    u = env.unwrapped
+    steps = []
+    for seed in ENV_SEEDS:
+        env.reset(seed=seed)
+        act_rng = np.random.default_rng(seed + 1000)
+        lo, hi = env.action_space.low, env.action_space.high
+        for t in range(ENV_STEPS):
+            action = act_rng.uniform(lo, hi).astype(np.float64)
+            qpos0, qvel0 = u.data.qpos.copy(), u.data.qvel.copy()
+            obs, reward, terminated, _, info = u.step(action)
+            qpos1, qvel1 = u.data.qpos.copy(), u.data.qvel.copy()
+            # Gymnasium's functions at the recorded states.
+            at_state(env, qpos0, qvel0, action)
+            x0 = x_position(task, env)
+            at_state(env, qpos1, qvel1, action)
+            x1 = x_position(task, env)
+            ref_obs = u._get_obs()
+            if task == "inverted_double_pendulum":
+                tip_x, _, tip_z = u.data.site_xpos[0]
+                ref_terminated = bool(tip_z <= 1)
+                ref_reward, ref_info = u._get_rew(tip_x, tip_z, ref_terminated)
+            else:
+                ref_reward, ref_info = u._get_rew((x1 - x0) / u.dt, action)
+                ref_terminated = not u.is_healthy if task != "half_cheetah" else False
+            steps.append(
+                {
+                    "seed": seed,
+                    "t": t,
+                    "qpos_before": r(qpos0, 17),
+                    "qvel_before": r(qvel0, 17),
+                    "action": r(action, 17),
+                    "qpos": r(qpos1, 17),
+                    "qvel": r(qvel1, 17),
+                    "returned_obs": r(obs),
+                    "returned_reward": float(reward),
+                    "obs": r(ref_obs),
+                    "reward": float(ref_reward),
+                    "unhealthy": bool(ref_terminated),
+                    "info": {k: float(v) for k, v in ref_info.items()},
+                }
+            )
+            # Continue from the true state of the rollout.
+            u.set_state(qpos1, qvel1)
+    env.close()
+    return steps
+
+
 def main():
     os.makedirs(OUT, exist_ok=True)
     for task, (xml, frame_skip, scale, gaussian) in TASKS.items():
@@ -165,6 +252,7 @@ def main():
             "task": task,
             "model": model_facts(m, frame_skip),
             "states": states,
+            "env_steps": env_steps(task),
         }
         path = os.path.join(OUT, f"{task}.json")
         with open(path, "w") as f:

@@ -73,7 +73,12 @@ impl World {
         out
     }
 
-    /// The point each body's `cinert` and `cvel` refer to: `subtree_com` of its top-level ancestor.
+    /// The point each body's `cinert`, `cvel` and `cfrc_ext` refer to: `subtree_com` of its
+    /// top-level ancestor.
+    pub(crate) fn reference_points_public(&self) -> Vec<[f64; 3]> {
+        self.reference_points()
+    }
+
     fn reference_points(&self) -> Vec<[f64; 3]> {
         let sub = self.subtree_com();
         let mut out = vec![[0.0; 3]; self.body_count()];

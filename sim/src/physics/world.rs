@@ -98,6 +98,7 @@ pub struct World {
     actuator_joint: Vec<usize>,
     nq: usize,
     nv: usize,
+    stepped: bool,
 }
 
 fn v3(a: [f64; 3]) -> Vector {
@@ -343,7 +344,7 @@ impl World {
             .map(|a| c.joint.iter().position(|j| j.name == a.joint).expect("validated"))
             .collect();
         let (nq, nv, nu) = (c.model.nq, c.model.nv, c.model.nu);
-        let mut world = Self { model, settings, pw, hooks: ContactFilter { excluded }, joints, bodies, multibody, ctrl: vec![0.0; nu], actuator_joint, nq, nv };
+        let mut world = Self { model, settings, pw, hooks: ContactFilter { excluded }, joints, bodies, multibody, ctrl: vec![0.0; nu], actuator_joint, nq, nv, stepped: false };
         let qpos0: Vec<f64> = world.model.companion.joint.iter().flat_map(|j| j.qpos0.clone()).collect();
         world.write_state(&qpos0, &vec![0.0; nv]);
         Ok(world)
@@ -388,6 +389,19 @@ impl World {
     fn root_com_offset(&self, body: RigidBodyHandle) -> Vector {
         let rb = &self.pw.bodies[body];
         rb.center_of_mass() - rb.position().translation
+    }
+
+    pub(crate) fn narrow_phase(&self) -> &NarrowPhase {
+        &self.pw.narrow_phase
+    }
+
+    /// Length of the last Rapier step (0 before any step).
+    pub(crate) fn last_substep_dt(&self) -> f64 {
+        if self.stepped {
+            self.pw.integration_parameters.dt as f64
+        } else {
+            0.0
+        }
     }
 
     pub(crate) fn colliders_set(&self) -> &ColliderSet {
@@ -553,6 +567,7 @@ impl World {
         for _ in 0..substeps {
             self.pw.step_with_events(&self.hooks, &());
         }
+        self.stepped = true;
         if self.qpos().iter().chain(self.qvel().iter()).any(|v| !v.is_finite()) {
             return Err(Error::Diverged(format!("{}: non-finite state after a step", self.model.companion.model.name)));
         }

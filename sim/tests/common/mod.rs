@@ -9,6 +9,25 @@ use sim::TaskId;
 pub struct Golden {
     pub model: GoldenModel,
     pub states: Vec<GoldenState>,
+    pub env_steps: Vec<GoldenEnvStep>,
+}
+
+/// One step of Gymnasium's task, with the reference values recomputed at the recorded states.
+#[derive(Deserialize)]
+pub struct GoldenEnvStep {
+    pub seed: u64,
+    pub t: usize,
+    pub qpos_before: Vec<f64>,
+    pub qvel_before: Vec<f64>,
+    pub action: Vec<f64>,
+    pub qpos: Vec<f64>,
+    pub qvel: Vec<f64>,
+    pub returned_obs: Vec<f64>,
+    pub returned_reward: f64,
+    pub obs: Vec<f64>,
+    pub reward: f64,
+    pub unhealthy: bool,
+    pub info: std::collections::BTreeMap<String, f64>,
 }
 
 #[derive(Deserialize)]

@@ -1,0 +1,144 @@
+//! The Gymnasium-style interface: [`Env`] (`reset`, `step`), [`Step`], the time limit wrapper and
+//! the registry [`make`].
+
+use crate::error::{Error, Result};
+use crate::task_id::TaskId;
+use std::collections::BTreeMap;
+
+/// Named scalars returned beside an observation, keyed as Gymnasium's v5 `info`.
+pub type Info = BTreeMap<&'static str, f64>;
+
+/// The result of one environment step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Step {
+    /// The observation after the step.
+    pub obs: Vec<f64>,
+    /// The reward of the step.
+    pub reward: f64,
+    /// Whether the episode ended in a terminal state (bootstrapping stops).
+    pub terminated: bool,
+    /// Whether the episode was cut by the time limit (bootstrapping continues).
+    pub truncated: bool,
+    /// Reward terms and positions under Gymnasium's keys.
+    pub info: Info,
+}
+
+/// An episodic control task, as a Rust user of Gymnasium would expect.
+pub trait Env: Send {
+    /// Observation size.
+    fn observation_dim(&self) -> usize;
+    /// Action size.
+    fn action_dim(&self) -> usize;
+    /// Lower action bounds.
+    fn action_low(&self) -> Vec<f64>;
+    /// Upper action bounds.
+    fn action_high(&self) -> Vec<f64>;
+    /// Seconds of simulated time per step.
+    fn dt(&self) -> f64;
+    /// Starts an episode; `Some(seed)` reseeds the reset-noise generator, `None` keeps its stream.
+    fn reset(&mut self, seed: Option<u64>) -> Result<(Vec<f64>, Info)>;
+    /// Applies `action` for one control step. A wrong length or a non-finite entry is an error
+    /// and nothing is simulated.
+    fn step(&mut self, action: &[f64]) -> Result<Step>;
+}
+
+/// Cuts episodes at `max_episode_steps` with `truncated = true` (Gymnasium's `TimeLimit`).
+pub struct TimeLimit<E> {
+    env: E,
+    max_episode_steps: usize,
+    elapsed: usize,
+}
+
+impl<E: Env> TimeLimit<E> {
+    /// Wraps `env`.
+    pub fn new(env: E, max_episode_steps: usize) -> Self {
+        Self { env, max_episode_steps, elapsed: 0 }
+    }
+
+    /// The wrapped environment.
+    pub fn inner(&self) -> &E {
+        &self.env
+    }
+
+    /// The wrapped environment, mutable.
+    pub fn inner_mut(&mut self) -> &mut E {
+        &mut self.env
+    }
+}
+
+impl<E: Env> Env for TimeLimit<E> {
+    fn observation_dim(&self) -> usize {
+        self.env.observation_dim()
+    }
+    fn action_dim(&self) -> usize {
+        self.env.action_dim()
+    }
+    fn action_low(&self) -> Vec<f64> {
+        self.env.action_low()
+    }
+    fn action_high(&self) -> Vec<f64> {
+        self.env.action_high()
+    }
+    fn dt(&self) -> f64 {
+        self.env.dt()
+    }
+    fn reset(&mut self, seed: Option<u64>) -> Result<(Vec<f64>, Info)> {
+        self.elapsed = 0;
+        self.env.reset(seed)
+    }
+    fn step(&mut self, action: &[f64]) -> Result<Step> {
+        let mut step = self.env.step(action)?;
+        self.elapsed += 1;
+        if self.elapsed >= self.max_episode_steps {
+            step.truncated = true;
+        }
+        Ok(step)
+    }
+}
+
+/// Gymnasium's time limit of the six tasks.
+pub const MAX_EPISODE_STEPS: usize = 1000;
+
+/// The v5 task `name` (short name or Gymnasium id) with default options and the 1000-step limit.
+pub fn make(name: &str) -> Result<Box<dyn Env>> {
+    let task = TaskId::parse(name)?;
+    crate::tasks::make_task(task).map(|env| -> Box<dyn Env> { Box::new(TimeLimit::new(BoxedEnv(env), MAX_EPISODE_STEPS)) })
+}
+
+/// A boxed environment is an environment.
+pub struct BoxedEnv(pub Box<dyn Env>);
+
+impl Env for BoxedEnv {
+    fn observation_dim(&self) -> usize {
+        self.0.observation_dim()
+    }
+    fn action_dim(&self) -> usize {
+        self.0.action_dim()
+    }
+    fn action_low(&self) -> Vec<f64> {
+        self.0.action_low()
+    }
+    fn action_high(&self) -> Vec<f64> {
+        self.0.action_high()
+    }
+    fn dt(&self) -> f64 {
+        self.0.dt()
+    }
+    fn reset(&mut self, seed: Option<u64>) -> Result<(Vec<f64>, Info)> {
+        self.0.reset(seed)
+    }
+    fn step(&mut self, action: &[f64]) -> Result<Step> {
+        self.0.step(action)
+    }
+}
+
+/// Checks an action's length and finiteness.
+pub(crate) fn check_action(task: &str, action: &[f64], expected: usize) -> Result<()> {
+    if action.len() != expected {
+        return Err(Error::BadInput { what: format!("{task}: action"), reason: format!("has {} elements, expected {expected}", action.len()) });
+    }
+    if let Some(i) = action.iter().position(|a| !a.is_finite()) {
+        return Err(Error::BadInput { what: format!("{task}: action"), reason: format!("element {i} is {}, expected a finite number", action[i]) });
+    }
+    Ok(())
+}

@@ -1,0 +1,107 @@
+//! Hopper-v5 (TASKS.md §3.1): hop forward; healthy while upright.
+
+use super::{clip, control_cost, ResetNoise, StepContext, Task};
+use crate::env::Info;
+use crate::physics::World;
+use crate::task_id::TaskId;
+
+/// Hopper-v5's options (Gymnasium's names and defaults).
+#[derive(Clone, Debug, PartialEq)]
+pub struct HopperConfig {
+    /// Weight of the forward velocity (default: 1.0).
+    pub forward_reward_weight: f64,
+    /// Weight of Σa² (default: 1e-3).
+    pub ctrl_cost_weight: f64,
+    /// Reward per healthy step (default: 1.0).
+    pub healthy_reward: f64,
+    /// End the episode when unhealthy (default: true).
+    pub terminate_when_unhealthy: bool,
+    /// Open range of `state_vector()[2:]` (default: (−100, 100)).
+    pub healthy_state_range: (f64, f64),
+    /// Open range of the torso height (default: (0.7, ∞)).
+    pub healthy_z_range: (f64, f64),
+    /// Open range of the torso angle (default: (−0.2, 0.2)).
+    pub healthy_angle_range: (f64, f64),
+    /// Reset noise scale (default: 5e-3).
+    pub reset_noise_scale: f64,
+    /// Leave `x` out of the observation (default: true).
+    pub exclude_current_positions_from_observation: bool,
+}
+
+impl Default for HopperConfig {
+    fn default() -> Self {
+        Self {
+            forward_reward_weight: 1.0,
+            ctrl_cost_weight: 1e-3,
+            healthy_reward: 1.0,
+            terminate_when_unhealthy: true,
+            healthy_state_range: (-100.0, 100.0),
+            healthy_z_range: (0.7, f64::INFINITY),
+            healthy_angle_range: (-0.2, 0.2),
+            reset_noise_scale: 5e-3,
+            exclude_current_positions_from_observation: true,
+        }
+    }
+}
+
+/// The Hopper task.
+pub struct Hopper {
+    /// Options.
+    pub cfg: HopperConfig,
+}
+
+impl Hopper {
+    /// The task with `cfg`.
+    pub fn new(cfg: HopperConfig) -> Self {
+        Self { cfg }
+    }
+
+    /// Gymnasium's `is_healthy` (all comparisons strict).
+    pub fn is_healthy(&self, world: &World) -> bool {
+        let (q, v) = (world.qpos(), world.qvel());
+        let inside = |x: f64, r: (f64, f64)| r.0 < x && x < r.1;
+        q[2..].iter().chain(&v).all(|&x| inside(x, self.cfg.healthy_state_range))
+            && inside(q[1], self.cfg.healthy_z_range)
+            && inside(q[2], self.cfg.healthy_angle_range)
+    }
+}
+
+impl Task for Hopper {
+    fn id(&self) -> TaskId {
+        TaskId::Hopper
+    }
+    fn observation_dim(&self) -> usize {
+        if self.cfg.exclude_current_positions_from_observation { 11 } else { 12 }
+    }
+    fn observe(&self, world: &World) -> Vec<f64> {
+        let skip = usize::from(self.cfg.exclude_current_positions_from_observation);
+        let (q, v) = (world.qpos(), world.qvel());
+        q[skip..].iter().copied().chain(clip(&v, -10.0, 10.0)).collect()
+    }
+    fn position(&self, world: &World) -> [f64; 2] {
+        [world.qpos()[0], 0.0]
+    }
+    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
+        let healthy = self.is_healthy(s.world);
+        let forward = self.cfg.forward_reward_weight * s.velocity[0];
+        let survive = if healthy { self.cfg.healthy_reward } else { 0.0 };
+        let ctrl = control_cost(self.cfg.ctrl_cost_weight, s.action);
+        let q = s.world.qpos();
+        let info = Info::from([
+            ("x_position", q[0]),
+            ("z_distance_from_origin", q[1] - 1.25),
+            ("x_velocity", s.velocity[0]),
+            ("reward_forward", forward),
+            ("reward_ctrl", -ctrl),
+            ("reward_survive", survive),
+        ]);
+        (forward + survive - ctrl, !healthy && self.cfg.terminate_when_unhealthy, info)
+    }
+    fn reset_noise(&self) -> ResetNoise {
+        ResetNoise::Uniform(self.cfg.reset_noise_scale)
+    }
+    fn reset_info(&self, world: &World) -> Info {
+        let q = world.qpos();
+        Info::from([("x_position", q[0]), ("z_distance_from_origin", q[1] - 1.25)])
+    }
+}

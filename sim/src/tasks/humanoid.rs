@@ -1,0 +1,118 @@
+//! Humanoid-v5 (TASKS.md §3.5): walk forward; the reward uses the whole-body centre of mass.
+
+use super::{control_cost, ResetNoise, StepContext, Task};
+use crate::env::Info;
+use crate::physics::World;
+use crate::task_id::TaskId;
+
+/// Humanoid-v5's options (Gymnasium's names and defaults).
+#[derive(Clone, Debug, PartialEq)]
+pub struct HumanoidConfig {
+    /// Weight of the centre-of-mass forward velocity (default: 1.25).
+    pub forward_reward_weight: f64,
+    /// Weight of Σa² (default: 0.1).
+    pub ctrl_cost_weight: f64,
+    /// Weight of Σ cfrc_ext² (default: 5e-7).
+    pub contact_cost_weight: f64,
+    /// The contact cost is clipped to this range (default: (−∞, 10)).
+    pub contact_cost_range: (f64, f64),
+    /// Reward per healthy step (default: 5.0).
+    pub healthy_reward: f64,
+    /// End the episode when unhealthy (default: true).
+    pub terminate_when_unhealthy: bool,
+    /// Open range of the torso height (default: (1.0, 2.0)).
+    pub healthy_z_range: (f64, f64),
+    /// Reset noise scale (default: 1e-2).
+    pub reset_noise_scale: f64,
+    /// Leave `x, y` out of the observation (default: true).
+    pub exclude_current_positions_from_observation: bool,
+}
+
+impl Default for HumanoidConfig {
+    fn default() -> Self {
+        Self {
+            forward_reward_weight: 1.25,
+            ctrl_cost_weight: 0.1,
+            contact_cost_weight: 5e-7,
+            contact_cost_range: (f64::NEG_INFINITY, 10.0),
+            healthy_reward: 5.0,
+            terminate_when_unhealthy: true,
+            healthy_z_range: (1.0, 2.0),
+            reset_noise_scale: 1e-2,
+            exclude_current_positions_from_observation: true,
+        }
+    }
+}
+
+/// The Humanoid task.
+pub struct Humanoid {
+    /// Options.
+    pub cfg: HumanoidConfig,
+}
+
+impl Humanoid {
+    /// The task with `cfg`.
+    pub fn new(cfg: HumanoidConfig) -> Self {
+        Self { cfg }
+    }
+
+    /// Gymnasium's `is_healthy` (strict).
+    pub fn is_healthy(&self, world: &World) -> bool {
+        let z = world.qpos()[2];
+        self.cfg.healthy_z_range.0 < z && z < self.cfg.healthy_z_range.1
+    }
+}
+
+impl Task for Humanoid {
+    fn id(&self) -> TaskId {
+        TaskId::Humanoid
+    }
+    fn observation_dim(&self) -> usize {
+        if self.cfg.exclude_current_positions_from_observation { 348 } else { 350 }
+    }
+    fn observe(&self, world: &World) -> Vec<f64> {
+        let skip = if self.cfg.exclude_current_positions_from_observation { 2 } else { 0 };
+        let (q, v) = (world.qpos(), world.qvel());
+        let mut obs: Vec<f64> = q[skip..].iter().chain(&v).copied().collect();
+        obs.extend(world.cinert()[1..].iter().flatten());
+        obs.extend(world.cvel()[1..].iter().flatten());
+        obs.extend_from_slice(&world.qfrc_actuator()[6..]);
+        obs.extend(world.cfrc_ext()[1..].iter().flatten());
+        obs
+    }
+    fn position(&self, world: &World) -> [f64; 2] {
+        let masses: Vec<f64> = world.model().companion.body.iter().map(|b| b.mass).collect();
+        let total: f64 = masses.iter().sum();
+        let xi = world.xipos();
+        let (x, y) = masses.iter().zip(&xi[1..]).fold((0.0, 0.0), |(x, y), (m, p)| (x + m * p[0], y + m * p[1]));
+        [x / total, y / total]
+    }
+    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
+        let healthy = self.is_healthy(s.world);
+        let forward = self.cfg.forward_reward_weight * s.velocity[0];
+        let survive = if healthy { self.cfg.healthy_reward } else { 0.0 };
+        let ctrl = control_cost(self.cfg.ctrl_cost_weight, s.action);
+        let raw = self.cfg.contact_cost_weight * s.world.cfrc_ext().iter().flatten().map(|f| f * f).sum::<f64>();
+        let contact = raw.clamp(self.cfg.contact_cost_range.0, self.cfg.contact_cost_range.1);
+        let q = s.world.qpos();
+        let info = Info::from([
+            ("x_position", q[0]),
+            ("y_position", q[1]),
+            ("distance_from_origin", q[0].hypot(q[1])),
+            ("x_velocity", s.velocity[0]),
+            ("y_velocity", s.velocity[1]),
+            ("reward_survive", survive),
+            ("reward_forward", forward),
+            ("reward_ctrl", -ctrl),
+            ("reward_contact", -contact),
+        ]);
+        (forward + survive - ctrl - contact, !healthy && self.cfg.terminate_when_unhealthy, info)
+    }
+    fn reset_noise(&self) -> ResetNoise {
+        ResetNoise::Uniform(self.cfg.reset_noise_scale)
+    }
+    fn reset_info(&self, world: &World) -> Info {
+        let q = world.qpos();
+        Info::from([("x_position", q[0]), ("y_position", q[1]), ("distance_from_origin", q[0].hypot(q[1]))])
+    }
+}

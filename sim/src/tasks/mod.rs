@@ -1,0 +1,199 @@
+//! The six tasks with Gymnasium v5 semantics. Each file is declarative: its options, observation,
+//! named reward terms, health and reset noise; [`TaskEnv`] runs any of them on a [`World`].
+
+mod ant;
+mod half_cheetah;
+mod hopper;
+mod humanoid;
+mod inverted_double_pendulum;
+mod walker2d;
+
+pub use ant::{Ant, AntConfig};
+pub use half_cheetah::{HalfCheetah, HalfCheetahConfig};
+pub use hopper::{Hopper, HopperConfig};
+pub use humanoid::{Humanoid, HumanoidConfig};
+pub use inverted_double_pendulum::{InvertedDoublePendulum, InvertedDoublePendulumConfig};
+pub use walker2d::{Walker2d, Walker2dConfig};
+
+use crate::env::{check_action, Env, Info, Step};
+use crate::error::{Error, Result};
+use crate::model::Model;
+use crate::physics::World;
+use crate::task_id::TaskId;
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
+
+/// What a step's reward and termination are computed from.
+pub struct StepContext<'a> {
+    /// The world after the step.
+    pub world: &'a World,
+    /// The action as given (unclipped: control costs use it).
+    pub action: &'a [f64],
+    /// `(position after − position before) / dt` of the task's reference point (x, y).
+    pub velocity: [f64; 2],
+}
+
+/// A task's declarative part.
+pub trait Task: Send {
+    /// Which task.
+    fn id(&self) -> TaskId;
+    /// Observation size.
+    fn observation_dim(&self) -> usize;
+    /// The observation at the world's state.
+    fn observe(&self, world: &World) -> Vec<f64>;
+    /// The point whose velocity enters the reward (x, y).
+    fn position(&self, world: &World) -> [f64; 2];
+    /// Reward, whether the state is terminal, and the named terms.
+    fn reward(&self, step: &StepContext) -> (f64, bool, Info);
+    /// Reset noise added to `qpos0` and zero velocity.
+    fn reset_noise(&self) -> ResetNoise;
+    /// The info of `reset`.
+    fn reset_info(&self, world: &World) -> Info;
+}
+
+/// How `reset` perturbs the reference state.
+#[derive(Clone, Copy, Debug)]
+pub enum ResetNoise {
+    /// `qpos += U(−s, s)`, `qvel += U(−s, s)`.
+    Uniform(f64),
+    /// `qpos += U(−s, s)`, `qvel += s·N(0, 1)`.
+    UniformGaussian(f64),
+}
+
+/// `weight · Σ a²` on the unclipped action.
+pub fn control_cost(weight: f64, action: &[f64]) -> f64 {
+    weight * action.iter().map(|a| a * a).sum::<f64>()
+}
+
+/// Runs a [`Task`] on its model: the Gymnasium `MujocoEnv` of that task.
+pub struct TaskEnv<T: Task> {
+    task: T,
+    world: World,
+    qpos0: Vec<f64>,
+    rng: rand_pcg::Pcg64,
+    low: Vec<f64>,
+    high: Vec<f64>,
+    diverged_warned: bool,
+}
+
+impl<T: Task> TaskEnv<T> {
+    /// The task on its embedded model.
+    pub fn new(task: T) -> Result<Self> {
+        let model = Model::builtin(task.id())?;
+        Self::with_model(task, model)
+    }
+
+    /// The task on another model file (same layout expected).
+    pub fn with_model(task: T, model: Model) -> Result<Self> {
+        let world = World::for_model(model)?;
+        let c = &world.model().companion;
+        let low = c.actuator.iter().map(|a| a.ctrlrange[0]).collect();
+        let high = c.actuator.iter().map(|a| a.ctrlrange[1]).collect();
+        let qpos0 = c.joint.iter().flat_map(|j| j.qpos0.clone()).collect();
+        Ok(Self { task, world, qpos0, rng: rand_pcg::Pcg64::seed_from_u64(0), low, high, diverged_warned: false })
+    }
+
+    /// The simulated world.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The world, mutable (to set states for tests and the `sim` command).
+    pub fn world_mut(&mut self) -> &mut World {
+        &mut self.world
+    }
+
+    /// The task.
+    pub fn task(&self) -> &T {
+        &self.task
+    }
+
+    /// Observation, reward, termination and info of a transition between two worlds' states.
+    pub fn evaluate(&self, before: [f64; 2], action: &[f64]) -> (Vec<f64>, f64, bool, Info) {
+        let after = self.task.position(&self.world);
+        let dt = self.dt();
+        let velocity = [(after[0] - before[0]) / dt, (after[1] - before[1]) / dt];
+        let (reward, terminal, info) = self.task.reward(&StepContext { world: &self.world, action, velocity });
+        (self.task.observe(&self.world), reward, terminal, info)
+    }
+}
+
+impl<T: Task> Env for TaskEnv<T> {
+    fn observation_dim(&self) -> usize {
+        self.task.observation_dim()
+    }
+    fn action_dim(&self) -> usize {
+        self.low.len()
+    }
+    fn action_low(&self) -> Vec<f64> {
+        self.low.clone()
+    }
+    fn action_high(&self) -> Vec<f64> {
+        self.high.clone()
+    }
+    fn dt(&self) -> f64 {
+        let m = &self.world.model().companion.model;
+        m.timestep * m.frame_skip as f64
+    }
+
+    fn reset(&mut self, seed: Option<u64>) -> Result<(Vec<f64>, Info)> {
+        if let Some(s) = seed {
+            self.rng = rand_pcg::Pcg64::seed_from_u64(s);
+        }
+        let (nq, nv) = (self.world.nq(), self.world.nv());
+        // As Gymnasium: nq values for qpos first, then nv for qvel, from one generator;
+        // quaternions are perturbed without renormalising.
+        let (qpos, qvel): (Vec<f64>, Vec<f64>) = match self.task.reset_noise() {
+            ResetNoise::Uniform(s) => {
+                let q = (0..nq).map(|i| self.qpos0[i] + self.rng.random_range(-s..=s)).collect();
+                (q, (0..nv).map(|_| self.rng.random_range(-s..=s)).collect())
+            }
+            ResetNoise::UniformGaussian(s) => {
+                let q = (0..nq).map(|i| self.qpos0[i] + self.rng.random_range(-s..=s)).collect();
+                (q, (0..nv).map(|_| s * <StandardNormal as Distribution<f64>>::sample(&StandardNormal, &mut self.rng)).collect::<Vec<f64>>())
+            }
+        };
+        self.world.set_ctrl(&vec![0.0; self.low.len()])?;
+        self.world.set_state(&qpos, &qvel)?;
+        Ok((self.task.observe(&self.world), self.task.reset_info(&self.world)))
+    }
+
+    fn step(&mut self, action: &[f64]) -> Result<Step> {
+        check_action(self.task.id().name(), action, self.low.len())?;
+        let before = self.task.position(&self.world);
+        self.world.set_ctrl(action)?;
+        match self.world.control_step() {
+            Ok(()) => {
+                let (obs, reward, terminated, info) = self.evaluate(before, action);
+                Ok(Step { obs, reward, terminated, truncated: false, info })
+            }
+            Err(Error::Diverged(why)) => {
+                if !self.diverged_warned {
+                    eprintln!("warning: {why}; the episode is terminated (info[\"diverged\"] = 1)");
+                    self.diverged_warned = true;
+                }
+                let mut info = Info::new();
+                info.insert("diverged", 1.0);
+                Ok(Step { obs: vec![0.0; self.observation_dim()], reward: 0.0, terminated: true, truncated: false, info })
+            }
+            Err(e) => Err(e),
+        }
+    }
+}
+
+/// The task `id` with default options, unwrapped (no time limit).
+pub fn make_task(id: TaskId) -> Result<Box<dyn Env>> {
+    Ok(match id {
+        TaskId::Hopper => Box::new(TaskEnv::new(Hopper::new(HopperConfig::default()))?),
+        TaskId::Walker2d => Box::new(TaskEnv::new(Walker2d::new(Walker2dConfig::default()))?),
+        TaskId::HalfCheetah => Box::new(TaskEnv::new(HalfCheetah::new(HalfCheetahConfig::default()))?),
+        TaskId::Ant => Box::new(TaskEnv::new(Ant::new(AntConfig::default()))?),
+        TaskId::Humanoid => Box::new(TaskEnv::new(Humanoid::new(HumanoidConfig::default()))?),
+        TaskId::InvertedDoublePendulum => Box::new(TaskEnv::new(InvertedDoublePendulum::new(InvertedDoublePendulumConfig::default()))?),
+    })
+}
+
+/// `clip(v, lo, hi)` of every entry.
+pub(crate) fn clip(v: &[f64], lo: f64, hi: f64) -> impl Iterator<Item = f64> + '_ {
+    v.iter().map(move |x| x.clamp(lo, hi))
+}

@@ -1,0 +1,102 @@
+//! Walker2d-v5 (TASKS.md §3.2): walk forward on two legs; healthy while upright.
+
+use super::{clip, control_cost, ResetNoise, StepContext, Task};
+use crate::env::Info;
+use crate::physics::World;
+use crate::task_id::TaskId;
+
+/// Walker2d-v5's options (Gymnasium's names and defaults).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Walker2dConfig {
+    /// Weight of the forward velocity (default: 1.0).
+    pub forward_reward_weight: f64,
+    /// Weight of Σa² (default: 1e-3).
+    pub ctrl_cost_weight: f64,
+    /// Reward per healthy step (default: 1.0).
+    pub healthy_reward: f64,
+    /// End the episode when unhealthy (default: true).
+    pub terminate_when_unhealthy: bool,
+    /// Open range of the torso height (default: (0.8, 2.0)).
+    pub healthy_z_range: (f64, f64),
+    /// Open range of the torso angle (default: (−1, 1)).
+    pub healthy_angle_range: (f64, f64),
+    /// Reset noise scale (default: 5e-3).
+    pub reset_noise_scale: f64,
+    /// Leave `x` out of the observation (default: true).
+    pub exclude_current_positions_from_observation: bool,
+}
+
+impl Default for Walker2dConfig {
+    fn default() -> Self {
+        Self {
+            forward_reward_weight: 1.0,
+            ctrl_cost_weight: 1e-3,
+            healthy_reward: 1.0,
+            terminate_when_unhealthy: true,
+            healthy_z_range: (0.8, 2.0),
+            healthy_angle_range: (-1.0, 1.0),
+            reset_noise_scale: 5e-3,
+            exclude_current_positions_from_observation: true,
+        }
+    }
+}
+
+/// The Walker2d task.
+pub struct Walker2d {
+    /// Options.
+    pub cfg: Walker2dConfig,
+}
+
+impl Walker2d {
+    /// The task with `cfg`.
+    pub fn new(cfg: Walker2dConfig) -> Self {
+        Self { cfg }
+    }
+
+    /// Gymnasium's `is_healthy` (strict; no state-range check).
+    pub fn is_healthy(&self, world: &World) -> bool {
+        let q = world.qpos();
+        let inside = |x: f64, r: (f64, f64)| r.0 < x && x < r.1;
+        inside(q[1], self.cfg.healthy_z_range) && inside(q[2], self.cfg.healthy_angle_range)
+    }
+}
+
+impl Task for Walker2d {
+    fn id(&self) -> TaskId {
+        TaskId::Walker2d
+    }
+    fn observation_dim(&self) -> usize {
+        if self.cfg.exclude_current_positions_from_observation { 17 } else { 18 }
+    }
+    fn observe(&self, world: &World) -> Vec<f64> {
+        let skip = usize::from(self.cfg.exclude_current_positions_from_observation);
+        let (q, v) = (world.qpos(), world.qvel());
+        q[skip..].iter().copied().chain(clip(&v, -10.0, 10.0)).collect()
+    }
+    fn position(&self, world: &World) -> [f64; 2] {
+        [world.qpos()[0], 0.0]
+    }
+    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
+        let healthy = self.is_healthy(s.world);
+        let forward = self.cfg.forward_reward_weight * s.velocity[0];
+        let survive = if healthy { self.cfg.healthy_reward } else { 0.0 };
+        let ctrl = control_cost(self.cfg.ctrl_cost_weight, s.action);
+        let q = s.world.qpos();
+        let info = Info::from([
+            ("x_position", q[0]),
+            ("z_distance_from_origin", q[1] - 1.25),
+            ("x_velocity", s.velocity[0]),
+            ("reward_forward", forward),
+            ("reward_ctrl", -ctrl),
+            ("reward_survive", survive),
+        ]);
+        (forward + survive - ctrl, !healthy && self.cfg.terminate_when_unhealthy, info)
+    }
+    fn reset_noise(&self) -> ResetNoise {
+        ResetNoise::Uniform(self.cfg.reset_noise_scale)
+    }
+    fn reset_info(&self, world: &World) -> Info {
+        let q = world.qpos();
+        Info::from([("x_position", q[0]), ("z_distance_from_origin", q[1] - 1.25)])
+    }
+}
