@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
-"""MuJoCo's physics steps per second on the same models, for the ratio against `d2pc bench sim`.
+"""MuJoCo's physics steps per second and Gymnasium's `env.step` rate on the same models, for the
+ratios against `d2pc bench sim` and `d2pc bench env`.
 
 Same protocol as `d2pc bench sim`: uniform random controls held for frame_skip steps, reset to the
-reference state every 1000 control steps, one thread. Prints one JSON line per task.
+reference state every 1000 control steps, one thread; then Gymnasium's v5 `env.step` with uniform
+random actions, resetting on termination or truncation. Prints one JSON line per task.
 Versions pinned in scripts/requirements.txt. Run: python benches/mujoco_speed.py [--steps N]
 """
 
@@ -26,9 +28,20 @@ TASKS = {
 }
 
 
+GYM_IDS = {
+    "hopper": "Hopper-v5",
+    "walker2d": "Walker2d-v5",
+    "half_cheetah": "HalfCheetah-v5",
+    "ant": "Ant-v5",
+    "humanoid": "Humanoid-v5",
+    "inverted_double_pendulum": "InvertedDoublePendulum-v5",
+}
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--steps", type=int, default=20000)
+    parser.add_argument("--env-steps", type=int, default=5000)
     args = parser.parse_args()
     for task, (xml, frame_skip) in TASKS.items():
         m = mujoco.MjModel.from_xml_path(os.path.join(ASSETS, xml))
@@ -44,7 +57,16 @@ def main():
             if done % (1000 * frame_skip) == 0:
                 mujoco.mj_resetData(m, d)
         rate = done / (time.perf_counter() - start)
-        print(json.dumps({"task": task, "mujoco_steps_per_s": round(rate)}))
+        env = gymnasium.make(GYM_IDS[task])
+        env.reset(seed=0)
+        env.action_space.seed(0)
+        start = time.perf_counter()
+        for _ in range(args.env_steps):
+            _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+            if terminated or truncated:
+                env.reset()
+        env_rate = args.env_steps / (time.perf_counter() - start)
+        print(json.dumps({"task": task, "mujoco_steps_per_s": round(rate), "gymnasium_env_steps_per_s": round(env_rate)}))
 
 
 if __name__ == "__main__":

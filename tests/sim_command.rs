@@ -33,6 +33,11 @@ fn identical_requests_get_identical_answers_and_rollouts_continue() {
     assert_ne!(field(lines[2], "qpos"), field(lines[1], "qpos"), "an action-only request continues the rollout");
     assert_eq!(field(lines[3], "qvel"), vec![0.0; 6], "a request without action answers the state it set");
     assert_eq!(field(lines[0], "qpos").len(), 6);
+    assert_eq!(field(lines[0], "obs").len(), 11);
+    let stepped: serde_json::Value = serde_json::from_str(lines[0]).unwrap();
+    assert!(stepped["reward"].is_f64() && stepped["terminated"].is_boolean() && stepped["info"]["reward_ctrl"].is_f64());
+    let state_only: serde_json::Value = serde_json::from_str(lines[3]).unwrap();
+    assert!(state_only.get("reward").is_none() && field(lines[3], "obs").len() == 11);
 }
 
 #[test]
@@ -43,6 +48,8 @@ fn bad_lines_are_reported_with_their_number() {
     assert!(err.contains("line 2"), "{err}");
     let (ok, _, err) = run("hopper", "{\"action\": [0, 0]}\n");
     assert!(!ok && err.contains("line 1") && err.contains("expected 3"), "{err}");
+    let (ok, _, err) = run("hopper", "{\"action\": [0, 0, \"x\"]}\n");
+    assert!(!ok && err.contains("line 1"), "{err}");
     let (ok, _, err) = run("hopper", "{\"qpos\": [0, 1.25, 0, 0, 0, 0], \"qvel\": [0, 0, 0, 0, 0, 1e999]}\n");
     assert!(!ok && err.contains("line 1"), "{err}");
 }

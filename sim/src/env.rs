@@ -102,7 +102,7 @@ pub const MAX_EPISODE_STEPS: usize = 1000;
 /// The v5 task `name` (short name or Gymnasium id) with default options and the 1000-step limit.
 pub fn make(name: &str) -> Result<Box<dyn Env>> {
     let task = TaskId::parse(name)?;
-    crate::tasks::make_task(task).map(|env| -> Box<dyn Env> { Box::new(TimeLimit::new(BoxedEnv(env), MAX_EPISODE_STEPS)) })
+    crate::tasks::make_task(task).map(|env| -> Box<dyn Env> { Box::new(TimeLimit::new(BoxedEnv(env as Box<dyn Env>), MAX_EPISODE_STEPS)) })
 }
 
 /// A boxed environment is an environment.

@@ -38,6 +38,16 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 20_000)]
         steps: usize,
     },
+    /// Environment steps per second of a task (uniform random actions, reset on termination or
+    /// truncation), one core.
+    Env {
+        /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum (or a Gymnasium id).
+        #[arg(long)]
+        env: String,
+        /// Environment steps to time.
+        #[arg(long, default_value_t = 5_000)]
+        steps: usize,
+    },
 }
 
 /// Runs a benchmark.
@@ -46,6 +56,7 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
     match cmd {
         BenchCommand::Update { algo, env, threads, updates } => bench_update(&algo, &env, threads, updates),
         BenchCommand::Sim { env, steps } => bench_sim(&env, steps),
+        BenchCommand::Env { env, steps } => bench_env(&env, steps),
     }
 }
 
@@ -109,5 +120,27 @@ fn bench_sim(env: &str, steps: usize) -> Result<()> {
     }
     let rate = done as f64 / start.elapsed().as_secs_f64();
     println!("{}", serde_json::json!({ "task": task.name(), "steps_per_s": rate.round() }));
+    Ok(())
+}
+
+fn bench_env(env: &str, steps: usize) -> Result<()> {
+    let task = TaskId::parse(env)?;
+    if steps == 0 {
+        bail!("--steps must be positive");
+    }
+    let mut env = sim::make(task.name())?;
+    let (low, high) = (env.action_low(), env.action_high());
+    let mut rng = seeded(0);
+    env.reset(Some(0))?;
+    let start = Instant::now();
+    for _ in 0..steps {
+        let a: Vec<f64> = low.iter().zip(&high).map(|(l, h)| rng.random_range(*l..*h)).collect();
+        let s = env.step(&a)?;
+        if s.terminated || s.truncated {
+            env.reset(None)?;
+        }
+    }
+    let rate = steps as f64 / start.elapsed().as_secs_f64();
+    println!("{}", serde_json::json!({ "task": task.name(), "env_steps_per_s": rate.round() }));
     Ok(())
 }

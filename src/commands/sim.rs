@@ -1,7 +1,11 @@
 //! `d2pc sim --env <task>`: the simulator over JSON Lines on standard input and output.
 //!
 //! Each request `{"qpos": [...], "qvel": [...], "action": [...]}` is answered by one line
-//! `{"qpos": [...], "qvel": [...]}`, in order, flushed at once. With `qpos` and `qvel` the whole
+//! `{"qpos": [...], "qvel": [...], "obs": [...]}` (plus `reward`, `terminated` and `info` when an
+//! action was applied), in order, flushed at once. An answer without an action reports the
+//! observation at the given state: its contact-force entries (Ant, Humanoid) are those of the last
+//! physics step, zero right after a state is set, and the Humanoid's actuator forces are those of the
+//! last action. With `qpos` and `qvel` the whole
 //! state is set (solver warm start and contact caches cleared); with `action` one control step is
 //! taken from there (or from the current state when no state is given). A line that is not valid
 //! JSON, or has wrong lengths or non-finite numbers, is reported on standard error with its line
@@ -9,8 +13,6 @@
 
 use anyhow::{anyhow, bail, Context, Result};
 use serde::Deserialize;
-use sim::model::Model;
-use sim::physics::World;
 use sim::TaskId;
 use std::io::{BufRead, Write};
 
@@ -26,7 +28,7 @@ struct Request {
 /// Runs the loop until standard input closes.
 pub fn run(env: &str) -> Result<()> {
     let task = TaskId::parse(env)?;
-    let mut world = World::for_model(Model::builtin(task)?)?;
+    let mut env = sim::tasks::make_task(task)?;
     let stdin = std::io::stdin();
     let mut out = std::io::stdout().lock();
     for (i, line) in stdin.lock().lines().enumerate() {
@@ -37,15 +39,21 @@ pub fn run(env: &str) -> Result<()> {
         }
         let request: Request = serde_json::from_str(&line).map_err(|e| anyhow!("line {n}: invalid request: {e}"))?;
         match (&request.qpos, &request.qvel) {
-            (Some(q), Some(v)) => world.set_state(q, v).map_err(|e| anyhow!("line {n}: {e}"))?,
+            (Some(q), Some(v)) => env.world_mut().set_state(q, v).map_err(|e| anyhow!("line {n}: {e}"))?,
             (None, None) => {}
             _ => bail!("line {n}: give both `qpos` and `qvel`, or neither"),
         }
-        if let Some(a) = &request.action {
-            world.set_ctrl(a).map_err(|e| anyhow!("line {n}: action {e}"))?;
-            world.control_step().map_err(|e| anyhow!("line {n}: {e}"))?;
-        }
-        let answer = serde_json::json!({ "qpos": world.qpos(), "qvel": world.qvel() });
+        let answer = match &request.action {
+            Some(a) => {
+                let step = env.step(a).map_err(|e| anyhow!("line {n}: {e}"))?;
+                let w = env.world();
+                serde_json::json!({ "qpos": w.qpos(), "qvel": w.qvel(), "obs": step.obs, "reward": step.reward, "terminated": step.terminated, "info": step.info })
+            }
+            None => {
+                let w = env.world();
+                serde_json::json!({ "qpos": w.qpos(), "qvel": w.qvel(), "obs": env.observe() })
+            }
+        };
         writeln!(out, "{answer}")?;
         out.flush()?;
     }

@@ -181,8 +181,31 @@ impl<T: Task> Env for TaskEnv<T> {
     }
 }
 
+/// An environment whose world can be read and set: what the `sim` command drives.
+pub trait WorldEnv: Env {
+    /// The simulated world.
+    fn world(&self) -> &World;
+    /// The simulated world, mutable.
+    fn world_mut(&mut self) -> &mut World;
+    /// The observation at the world's current state (contact-force entries are those of the last
+    /// physics step: zero right after a state is set).
+    fn observe(&self) -> Vec<f64>;
+}
+
+impl<T: Task> WorldEnv for TaskEnv<T> {
+    fn world(&self) -> &World {
+        &self.world
+    }
+    fn world_mut(&mut self) -> &mut World {
+        &mut self.world
+    }
+    fn observe(&self) -> Vec<f64> {
+        self.task.observe(&self.world)
+    }
+}
+
 /// The task `id` with default options, unwrapped (no time limit).
-pub fn make_task(id: TaskId) -> Result<Box<dyn Env>> {
+pub fn make_task(id: TaskId) -> Result<Box<dyn WorldEnv>> {
     Ok(match id {
         TaskId::Hopper => Box::new(TaskEnv::new(Hopper::new(HopperConfig::default()))?),
         TaskId::Walker2d => Box::new(TaskEnv::new(Walker2d::new(Walker2dConfig::default()))?),
