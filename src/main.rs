@@ -2,6 +2,8 @@
 //! Rapier reimplementation of the Gymnasium MuJoCo tasks. This file parses and dispatches only.
 
 mod commands;
+mod run_config;
+mod trainer;
 
 use clap::{Parser, Subcommand};
 
@@ -15,6 +17,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Train an algorithm on a task (the paper's protocol by default), or resume a run.
+    Train(commands::train::TrainArgs),
+    /// Evaluate a run's last checkpoint with the deterministic policy.
+    Eval(commands::eval::EvalArgs),
     /// The simulator over JSON Lines: one answer `{"qpos", "qvel"}` per request line
     /// `{"qpos"?, "qvel"?, "action"?}` on standard input.
     Sim {
@@ -31,6 +37,8 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bench(b) => commands::bench::run(b),
+        Command::Train(a) => commands::train::run(a),
+        Command::Eval(a) => commands::eval::run(a),
         Command::Sim { env } => commands::sim::run(&env),
     };
     if let Err(e) = result {

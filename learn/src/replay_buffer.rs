@@ -161,6 +161,36 @@ impl ReplayBuffer {
         )
     }
 
+    /// The stored transitions as tensors of `len` rows (`buffer.obs` `[len, obs_dim]`, …), for checkpoints.
+    pub fn tensors(&self) -> Vec<crate::tensor_io::TensorRef<'_>> {
+        let (n, od, ad) = (self.len, self.obs_dim, self.act_dim);
+        vec![
+            ("buffer.obs".into(), vec![n, od], &self.obs[..n * od]),
+            ("buffer.actions".into(), vec![n, ad], &self.actions[..n * ad]),
+            ("buffer.rewards".into(), vec![n], &self.rewards[..n]),
+            ("buffer.next_obs".into(), vec![n, od], &self.next_obs[..n * od]),
+            ("buffer.terminated".into(), vec![n], &self.terminated[..n]),
+        ]
+    }
+
+    /// Load destinations for a checkpoint of `len` transitions whose next write goes to `next`;
+    /// sets the counters (the caller loads the tensors right after).
+    pub fn prepare_restore(&mut self, len: usize, next: usize) -> Result<Vec<crate::tensor_io::TensorMut<'_>>> {
+        if len > self.capacity || next >= self.capacity || (len < self.capacity && next != len) {
+            return Err(Error::Config(format!("replay checkpoint of {len} transitions (next {next}) does not fit capacity {}", self.capacity)));
+        }
+        self.len = len;
+        self.next = next;
+        let (n, od, ad) = (len, self.obs_dim, self.act_dim);
+        Ok(vec![
+            ("buffer.obs".into(), vec![n, od], &mut self.obs[..n * od]),
+            ("buffer.actions".into(), vec![n, ad], &mut self.actions[..n * ad]),
+            ("buffer.rewards".into(), vec![n], &mut self.rewards[..n]),
+            ("buffer.next_obs".into(), vec![n, od], &mut self.next_obs[..n * od]),
+            ("buffer.terminated".into(), vec![n], &mut self.terminated[..n]),
+        ])
+    }
+
     /// Buffer index that the next [`ReplayBuffer::push`] writes.
     pub fn write_position(&self) -> usize {
         self.next

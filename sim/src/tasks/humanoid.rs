@@ -56,6 +56,22 @@ impl Humanoid {
         Self { cfg }
     }
 
+    /// Lengths and velocities of the fixed tendons `left_hipknee` and `right_hipknee`
+    /// (`−hip_y + knee`; passive, reported in `info` only).
+    pub fn tendons(&self, world: &World) -> ([f64; 2], [f64; 2]) {
+        let joints = &world.model().companion.joint;
+        let find = |name: &str| joints.iter().find(|j| j.name == name).expect("humanoid joint");
+        let (q, v) = (world.qpos(), world.qvel());
+        let mut length = [0.0; 2];
+        let mut velocity = [0.0; 2];
+        for (k, side) in ["left", "right"].into_iter().enumerate() {
+            let (hip, knee) = (find(&format!("{side}_hip_y")), find(&format!("{side}_knee")));
+            length[k] = -q[hip.qpos_address] + q[knee.qpos_address];
+            velocity[k] = -v[hip.dof_address] + v[knee.dof_address];
+        }
+        (length, velocity)
+    }
+
     /// Gymnasium's `is_healthy` (strict).
     pub fn is_healthy(&self, world: &World) -> bool {
         let z = world.qpos()[2];
@@ -95,9 +111,15 @@ impl Task for Humanoid {
         let raw = self.cfg.contact_cost_weight * s.world.cfrc_ext().iter().flatten().map(|f| f * f).sum::<f64>();
         let contact = raw.clamp(self.cfg.contact_cost_range.0, self.cfg.contact_cost_range.1);
         let q = s.world.qpos();
+        let (tendon_length, tendon_velocity) = self.tendons(s.world);
+        // Gymnasium's `tendon_length` and `tendon_velocity` arrays, one key per tendon.
         let info = Info::from([
             ("x_position", q[0]),
             ("y_position", q[1]),
+            ("tendon_length_0", tendon_length[0]),
+            ("tendon_length_1", tendon_length[1]),
+            ("tendon_velocity_0", tendon_velocity[0]),
+            ("tendon_velocity_1", tendon_velocity[1]),
             ("distance_from_origin", q[0].hypot(q[1])),
             ("x_velocity", s.velocity[0]),
             ("y_velocity", s.velocity[1]),

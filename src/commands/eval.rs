@@ -1,0 +1,26 @@
+//! `d2pc eval`: the evaluation returns of a run's last checkpoint.
+
+use crate::trainer::Trainer;
+use anyhow::Result;
+use clap::Args;
+use std::path::PathBuf;
+
+/// Options of `d2pc eval`.
+#[derive(Args)]
+pub struct EvalArgs {
+    /// A run folder.
+    pub run: PathBuf,
+    /// Episodes to evaluate.
+    #[arg(long, default_value_t = 10)]
+    pub episodes: usize,
+}
+
+/// Runs `d2pc eval`: prints one JSON line with the mean, the standard deviation and each return.
+pub fn run(args: EvalArgs) -> Result<()> {
+    let mut trainer = Trainer::resume(&args.run)?;
+    let returns = trainer.evaluate(args.episodes)?;
+    let mean = returns.iter().sum::<f64>() / returns.len() as f64;
+    let std = (returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / returns.len() as f64).sqrt();
+    println!("{}", serde_json::json!({ "episodes": returns.len(), "mean": mean, "std": std, "returns": returns }));
+    Ok(())
+}

@@ -1,0 +1,254 @@
+//! The training loop (ALGORITHMS.md "Protocol", TD3's): warm-up with uniform random actions, one
+//! update per environment step after it, periodic deterministic evaluation on a separately seeded
+//! environment, checkpoints that make a resumed run repeat the uninterrupted one exactly.
+
+use crate::run_config::RunConfig;
+use anyhow::{bail, Context, Result};
+use learn::algos::{load_agent, save_agent, Agent};
+use learn::replay_buffer::{Batch, ReplayBuffer};
+use learn::rng::{substream, SeededRng};
+use learn::tensor_io::{load_tensors, save_tensors, write_atomically};
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+use sim::Env;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Set by Ctrl-C: the loop finishes its step, checkpoints and returns.
+pub static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Streams of randomness of a run, each from the run's seed.
+const AGENT_STREAM: u64 = 1;
+const EVAL_SEED_STREAM: u64 = 2;
+
+/// The counters and generator state a checkpoint carries besides the networks and the buffer.
+#[derive(Serialize, Deserialize)]
+struct LoopState {
+    step: u64,
+    episodes: u64,
+    rng: SeededRng,
+    buffer_len: usize,
+    buffer_next: usize,
+    buffer_saved: bool,
+    wall_s: f64,
+    last_return: f64,
+}
+
+/// A training run in its folder.
+pub struct Trainer {
+    cfg: RunConfig,
+    dir: PathBuf,
+    env: Box<dyn Env>,
+    eval_env: Box<dyn Env>,
+    agent: Box<dyn Agent>,
+    buffer: ReplayBuffer,
+    rng: SeededRng,
+    step: u64,
+    episodes: u64,
+    wall_offset: f64,
+    last_return: f64,
+    low: Vec<f64>,
+    high: Vec<f64>,
+}
+
+/// Scales an action in [−1, 1]^M to the task's control range.
+fn to_env_action(a: &[f32], low: &[f64], high: &[f64]) -> Vec<f64> {
+    a.iter().zip(low.iter().zip(high)).map(|(&x, (&l, &h))| l + (x as f64 + 1.0) * 0.5 * (h - l)).collect()
+}
+
+fn to_f32(v: &[f64]) -> Vec<f32> {
+    v.iter().map(|&x| x as f32).collect()
+}
+
+impl Trainer {
+    /// A fresh run in `dir` (which must not hold a run).
+    pub fn new(cfg: RunConfig, dir: &Path) -> Result<Self> {
+        let env = sim::make(&cfg.env)?;
+        let eval_env = sim::make(&cfg.env)?;
+        let (od, ad) = (env.observation_dim(), env.action_dim());
+        let mut rng = substream(cfg.seed, AGENT_STREAM);
+        let agent = cfg.agent.build(od, ad, &mut rng)?;
+        let buffer = ReplayBuffer::new(od, ad, cfg.buffer_capacity)?;
+        let (low, high) = (env.action_low(), env.action_high());
+        Ok(Self { cfg, dir: dir.to_path_buf(), env, eval_env, agent, buffer, rng, step: 0, episodes: 0, wall_offset: 0.0, last_return: f64::NAN, low, high })
+    }
+
+    /// Continues the run in `dir` from its last checkpoint.
+    pub fn resume(dir: &Path) -> Result<Self> {
+        let cfg = RunConfig::load(&dir.join("config.toml"))?;
+        let mut t = Self::new(cfg, dir)?;
+        let ck = dir.join("checkpoints");
+        let state_path = ck.join("state.json");
+        let text = std::fs::read_to_string(&state_path).with_context(|| format!("{}: no checkpoint to resume from", state_path.display()))?;
+        let state: LoopState = serde_json::from_str(&text).with_context(|| format!("{}: corrupt checkpoint state", state_path.display()))?;
+        load_agent(t.agent.as_mut(), &ck.join("agent.safetensors")).context("cannot restore the agent")?;
+        if state.buffer_saved {
+            let mut targets = t.buffer.prepare_restore(state.buffer_len, state.buffer_next)?;
+            load_tensors(&ck.join("buffer.safetensors"), &mut targets).context("cannot restore the replay buffer")?;
+        } else if state.step > t.cfg.warmup_steps {
+            eprintln!("note: the checkpoint has no replay buffer (--no-buffer-checkpoint); training resumes with an empty one");
+        }
+        t.rng = state.rng;
+        t.step = state.step;
+        t.episodes = state.episodes;
+        t.wall_offset = state.wall_s;
+        t.last_return = state.last_return;
+        truncate_progress(&dir.join("progress.csv"), t.step)?;
+        Ok(t)
+    }
+
+    /// The run's folder.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// The environment seed of the episode starting at `step` after a checkpoint boundary (or the start).
+    fn boundary_seed(&self, step: u64) -> u64 {
+        self.cfg.seed ^ step.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+    }
+
+    /// Evaluates the deterministic policy over `episodes` episodes; returns the returns.
+    pub fn evaluate(&mut self, episodes: usize) -> Result<Vec<f64>> {
+        let base = substream(self.cfg.seed, EVAL_SEED_STREAM).random::<u64>();
+        let mut returns = Vec::with_capacity(episodes);
+        let mut scratch = substream(self.cfg.seed, EVAL_SEED_STREAM + 1);
+        for k in 0..episodes {
+            let (mut obs, _) = self.eval_env.reset(Some(base.wrapping_add(k as u64)))?;
+            let mut total = 0.0;
+            loop {
+                let a = self.agent.act(&to_f32(&obs), false, &mut scratch);
+                let s = self.eval_env.step(&to_env_action(&a, &self.low, &self.high))?;
+                total += s.reward;
+                obs = s.obs;
+                if s.terminated || s.truncated {
+                    break;
+                }
+            }
+            returns.push(total);
+        }
+        Ok(returns)
+    }
+
+    fn checkpoint(&self, wall_s: f64) -> Result<()> {
+        let ck = self.dir.join("checkpoints");
+        std::fs::create_dir_all(&ck)?;
+        save_agent(self.agent.as_ref(), &ck.join("agent.safetensors"))?;
+        if self.cfg.buffer_checkpoint {
+            save_tensors(&ck.join("buffer.safetensors"), &self.buffer.tensors(), None)?;
+        }
+        let state = LoopState {
+            step: self.step,
+            episodes: self.episodes,
+            rng: self.rng.clone(),
+            buffer_len: self.buffer.len(),
+            buffer_next: self.buffer.write_position(),
+            buffer_saved: self.cfg.buffer_checkpoint,
+            wall_s,
+            last_return: self.last_return,
+        };
+        // The state file goes last: a checkpoint without it is incomplete and is not resumed from.
+        write_atomically(&ck.join("state.json"), serde_json::to_string(&state)?.as_bytes())?;
+        Ok(())
+    }
+
+    /// Runs to `cfg.steps` (or until Ctrl-C), writing `progress.csv` and checkpoints.
+    pub fn run(&mut self, log: &mut dyn FnMut(&str)) -> Result<()> {
+        let progress_path = self.dir.join("progress.csv");
+        let new_file = !progress_path.exists();
+        let mut progress = std::fs::OpenOptions::new().create(true).append(true).open(&progress_path)?;
+        if new_file {
+            writeln!(progress, "step,wall_s,episodes,episode_return,eval_mean,eval_std,updates_per_s,metrics")?;
+        }
+        let start = Instant::now();
+        let mut batch = Batch::default();
+        let (mut obs, _) = self.env.reset(Some(self.boundary_seed(self.step)))?;
+        let mut episode_return = 0.0;
+        let (mut updates, mut update_time, mut last_metrics) = (0u64, 0.0f64, Vec::new());
+        let batch_size = self.cfg.agent.common().batch_size;
+        let act_dim = self.env.action_dim();
+        while self.step < self.cfg.steps {
+            self.agent.on_env_step(self.step);
+            let action: Vec<f32> = if self.step < self.cfg.warmup_steps {
+                (0..act_dim).map(|_| self.rng.random_range(-1.0f32..=1.0)).collect()
+            } else {
+                self.agent.act(&to_f32(&obs), true, &mut self.rng)
+            };
+            let s = self.env.step(&to_env_action(&action, &self.low, &self.high))?;
+            self.buffer.push(&to_f32(&obs), &action, s.reward as f32, &to_f32(&s.obs), s.terminated)?;
+            episode_return += s.reward;
+            obs = s.obs;
+            if s.terminated || s.truncated {
+                self.episodes += 1;
+                self.last_return = episode_return;
+                episode_return = 0.0;
+                obs = self.env.reset(None)?.0;
+            }
+            if self.step >= self.cfg.warmup_steps {
+                let t0 = Instant::now();
+                self.buffer.sample_into(batch_size, &mut self.rng, &mut batch);
+                last_metrics = self.agent.update(&batch, &mut self.rng)?;
+                update_time += t0.elapsed().as_secs_f64();
+                updates += 1;
+            }
+            self.step += 1;
+            let wall = self.wall_offset + start.elapsed().as_secs_f64();
+            let stop = STOP.load(Ordering::SeqCst);
+            if self.step % self.cfg.eval_every == 0 || self.step == self.cfg.steps {
+                let returns = self.evaluate(self.cfg.eval_episodes)?;
+                let mean = returns.iter().sum::<f64>() / returns.len() as f64;
+                let std = (returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / returns.len() as f64).sqrt();
+                let ups = if update_time > 0.0 { updates as f64 / update_time } else { 0.0 };
+                let metrics: Vec<String> = last_metrics.iter().map(|(k, v)| format!("{k}={v:.6}")).collect();
+                writeln!(progress, "{},{wall:.1},{},{:.3},{mean:.3},{std:.3},{ups:.1},{}", self.step, self.episodes, self.last_return, metrics.join(";"))?;
+                progress.flush()?;
+                log(&format!(
+                    "step {:>8}/{}  {:.0} steps/s  episode return {:.1}  eval {mean:.1} ± {std:.1}",
+                    self.step,
+                    self.cfg.steps,
+                    self.step as f64 / wall.max(1e-9),
+                    self.last_return,
+                ));
+            }
+            if self.step % self.cfg.checkpoint_every == 0 || self.step == self.cfg.steps || stop {
+                self.checkpoint(wall)?;
+                // A checkpoint ends the episode (as a truncation) so that a resumed run starts
+                // exactly where the uninterrupted one goes on.
+                obs = self.env.reset(Some(self.boundary_seed(self.step)))?.0;
+                episode_return = 0.0;
+            }
+            if stop {
+                log(&format!("interrupted: checkpoint written at step {}", self.step));
+                return Ok(());
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Refuses to start a run in a folder that already holds one.
+pub fn check_fresh_dir(dir: &Path, force: bool) -> Result<()> {
+    if dir.join("config.toml").exists() && !force {
+        bail!("{} already holds a run: use --resume to continue it or --force to overwrite it", dir.display());
+    }
+    if force && dir.exists() {
+        std::fs::remove_dir_all(dir).with_context(|| format!("cannot clear {}", dir.display()))?;
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    Ok(())
+}
+
+/// Drops the rows of `progress.csv` written after the checkpoint at `step` (a killed run may have
+/// evaluated past its last checkpoint; the resumed run writes those rows again).
+fn truncate_progress(path: &Path, step: u64) -> Result<()> {
+    let Ok(text) = std::fs::read_to_string(path) else { return Ok(()) };
+    let kept: Vec<&str> = text
+        .lines()
+        .enumerate()
+        .filter(|(i, line)| *i == 0 || line.split(',').next().and_then(|s| s.parse::<u64>().ok()).is_some_and(|s| s <= step))
+        .map(|(_, l)| l)
+        .collect();
+    write_atomically(path, (kept.join("\n") + "\n").as_bytes())?;
+    Ok(())
+}
