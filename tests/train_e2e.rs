@@ -1,0 +1,111 @@
+//! End-to-end tests of `d2pc train` and `d2pc eval`: a run killed with SIGKILL and resumed from its
+//! last checkpoint reproduces the uninterrupted run's numbers exactly; an existing run folder is
+//! refused; unknown tasks, algorithms and settings are named; a corrupt checkpoint is a clear error
+//! and is left as it was.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn d2pc() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_d2pc"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("d2pc-e2e-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+const SMALL: [&str; 4] = ["--set", "hidden=[32, 32]", "--set", "batch_size=32"];
+
+fn train_args(dir: &Path, steps: &str) -> Vec<String> {
+    let mut a: Vec<String> = ["train", "--env", "inverted_double_pendulum", "--algo", "td3", "--steps", steps, "--warmup-steps", "300", "--eval-every", "250", "--eval-episodes", "2", "--checkpoint-every", "500", "--run-dir"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    a.push(dir.display().to_string());
+    a.extend(SMALL.iter().map(|s| s.to_string()));
+    a
+}
+
+/// The deterministic columns of progress.csv: step, episodes, episode_return, eval_mean, eval_std, metrics.
+fn deterministic_rows(dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("progress.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            format!("{},{},{},{},{},{}", c[0], c[2], c[3], c[4], c[5], c[7])
+        })
+        .collect()
+}
+
+#[test]
+fn killed_and_resumed_run_matches_the_uninterrupted_one() {
+    let whole = tmp("whole");
+    let out = d2pc().args(train_args(&whole, "3000")).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+
+    let killed = tmp("killed");
+    let mut child = d2pc().args(train_args(&killed, "3000")).stderr(Stdio::null()).spawn().unwrap();
+    let start = Instant::now();
+    while !killed.join("checkpoints/state.json").exists() {
+        assert!(start.elapsed() < Duration::from_secs(120), "no checkpoint appeared");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let state = std::fs::read_to_string(killed.join("checkpoints/state.json")).unwrap();
+    assert!(!state.contains("\"step\":3000"), "the run finished before it could be killed: {state}");
+
+    let out = d2pc().args(["train", "--resume", killed.to_str().unwrap()]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(deterministic_rows(&killed), deterministic_rows(&whole));
+    assert_eq!(deterministic_rows(&whole).len(), 12);
+
+    // eval reads the final checkpoint.
+    let out = d2pc().args(["eval", whole.to_str().unwrap(), "--episodes", "2"]).output().unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["returns"].as_array().unwrap().len(), 2);
+}
+
+#[test]
+fn existing_run_folder_is_refused() {
+    let dir = tmp("exists");
+    assert!(d2pc().args(train_args(&dir, "10")).output().unwrap().status.success());
+    let out = d2pc().args(train_args(&dir, "10")).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--resume"));
+    let mut forced = train_args(&dir, "10");
+    forced.push("--force".into());
+    assert!(d2pc().args(forced).output().unwrap().status.success());
+}
+
+#[test]
+fn bad_names_are_listed() {
+    let dir = tmp("names");
+    let out = d2pc().args(["train", "--env", "cartpole", "--algo", "sd2pc", "--run-dir", dir.to_str().unwrap()]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("cartpole") && err.contains("hopper"), "{err}");
+    let out = d2pc().args(["train", "--env", "hopper", "--algo", "ppo", "--run-dir", dir.to_str().unwrap()]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("ppo") && err.contains("td3_dq"), "{err}");
+    let out = d2pc().args(["train", "--env", "hopper", "--algo", "sd2pc", "--set", "learning_speed=3", "--run-dir", dir.to_str().unwrap()]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("learning_speed"), "{err}");
+}
+
+#[test]
+fn corrupt_checkpoint_is_a_clear_error_and_is_kept() {
+    let dir = tmp("corrupt");
+    assert!(d2pc().args(train_args(&dir, "500")).output().unwrap().status.success());
+    let agent = dir.join("checkpoints/agent.safetensors");
+    std::fs::write(&agent, b"garbage").unwrap();
+    let out = d2pc().args(["train", "--resume", dir.to_str().unwrap()]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("agent"), "{err}");
+    assert_eq!(std::fs::read(&agent).unwrap(), b"garbage");
+}
