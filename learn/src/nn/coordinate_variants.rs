@@ -29,6 +29,8 @@ pub struct VariantScratch<T: Real = f32> {
 struct WorkerScratch<T: Real> {
     a: Vec<T>,
     b: Vec<T>,
+    u: Vec<T>,
+    events: Vec<(usize, usize)>,
 }
 
 impl<T: Real> VariantScratch<T> {
@@ -127,6 +129,135 @@ struct Shared<'a, T: Real> {
 impl<T: Real> Shared<'_, T> {
     /// Evaluates the variants of the states `range` into `out` (their `range.len()·M·N` values).
     fn eval_states(&self, range: std::ops::Range<usize>, out: &mut [T], worker: &mut WorkerScratch<T>) {
+        if self.sweepable() {
+            return self.sweep_states(range, out, worker);
+        }
+        self.dense_states(range, out, worker);
+    }
+
+    /// The sweep applies to `[in, h1, h2, 1]` ReLU critics with strictly ascending bins.
+    fn sweepable(&self) -> bool {
+        let c = self.critic;
+        c.num_layers() == 3
+            && c.hidden_activation() == super::Activation::Relu
+            && c.output_activation() == super::Activation::Identity
+            && self.bins.windows(2).all(|w| w[0] < w[1])
+    }
+
+    /// Piecewise-linear sweep along each dimension's bins. For fixed `(s, ã, m)` the first hidden
+    /// layer is `h(δ) = relu(z + w δ)` with `δ = c_n − ã_m` ascending, and each unit changes state at
+    /// most once, so the second layer's pre-activation `u(δ) = W₂ h(δ) + b₂` is updated from bin to
+    /// bin as `u += Δ·g` (`g = W₂ (w ⊙ active)`) plus one correction per unit that switches: about
+    /// four matrix-vector products per dimension instead of `N`. Exact up to rounding.
+    fn sweep_states(&self, range: std::ops::Range<usize>, out: &mut [T], worker: &mut WorkerScratch<T>) {
+        let c = self.critic;
+        let (h1, h2) = (c.sizes()[1], c.sizes()[2]);
+        let n = self.bins.len();
+        let in_dim = self.s_dim + self.m_dim;
+        let zero = T::zero_impl();
+        let w2 = c.weight(1); // h2 × h1
+        let b2 = c.bias(1);
+        let w3 = c.weight(2); // 1 × h2
+        let b3 = c.bias(2)[0];
+        let w3: Vec<T> = (0..h2).map(|k| w3[(0, k)]).collect();
+        // W₂'s columns contiguous: column i at w2t[i·h2..].
+        worker.b.resize(h1 * h2, zero);
+        for i in 0..h1 {
+            for k in 0..h2 {
+                worker.b[i * h2 + k] = w2[(k, i)];
+            }
+        }
+        let pairs_per_chunk = (CHUNK_COLUMNS / 4).max(1);
+        let pairs: Vec<(usize, usize)> = range.clone().flat_map(|j| (0..self.m_dim).map(move |m| (j, m))).collect();
+        for chunk in pairs.chunks(pairs_per_chunk) {
+            let p = chunk.len();
+            // H₀ (activations at the first bin) and W⊙mask₀, side by side: one product for both.
+            worker.a.resize(h1 * 2 * p, zero);
+            for (k, &(j, m)) in chunk.iter().enumerate() {
+                let z = &self.base_pre[j * h1..(j + 1) * h1];
+                let w = &self.action_cols[m * h1..(m + 1) * h1];
+                let d0 = self.bins[0] - self.input[j * in_dim + self.s_dim + m];
+                for i in 0..h1 {
+                    let pre = z[i] + w[i] * d0;
+                    let active = !(pre < zero) && pre != zero;
+                    worker.a[k * h1 + i] = if pre < zero { zero } else { pre };
+                    worker.a[(p + k) * h1 + i] = if active { w[i] } else { zero };
+                }
+            }
+            worker.u.resize(h2 * 2 * p, zero);
+            {
+                let src = MatRef::from_column_major_slice(&worker.a[..h1 * 2 * p], h1, 2 * p);
+                let dst = faer::MatMut::from_column_major_slice_mut(&mut worker.u[..h2 * 2 * p], h2, 2 * p);
+                faer::linalg::matmul::matmul(dst, faer::Accum::Replace, w2, src, T::one_impl(), Par::Seq);
+            }
+            for (k, &(j, m)) in chunk.iter().enumerate() {
+                let z = &self.base_pre[j * h1..(j + 1) * h1];
+                let w = &self.action_cols[m * h1..(m + 1) * h1];
+                let am = self.input[j * in_dim + self.s_dim + m];
+                let delta = |b: usize| self.bins[b] - am;
+                // Switch events: unit i changes state first at bin e (monotone in δ).
+                worker.events.clear();
+                let (d0, dn) = (delta(0), delta(n - 1));
+                for i in 0..h1 {
+                    let on0 = z[i] + w[i] * d0 > zero;
+                    let onn = z[i] + w[i] * dn > zero;
+                    if on0 != onn {
+                        let (mut lo, mut hi) = (0usize, n - 1); // state at lo = on0, at hi = onn
+                        while hi - lo > 1 {
+                            let mid = (lo + hi) / 2;
+                            if (z[i] + w[i] * delta(mid) > zero) == on0 {
+                                lo = mid;
+                            } else {
+                                hi = mid;
+                            }
+                        }
+                        worker.events.push((hi, i));
+                    }
+                }
+                worker.events.sort_unstable();
+                let (u, g) = worker.u.split_at_mut(h2 * p);
+                let u = &mut u[k * h2..(k + 1) * h2];
+                let g = &mut g[k * h2..(k + 1) * h2];
+                for (uk, &bk) in u.iter_mut().zip(b2) {
+                    *uk += bk;
+                }
+                let base = (j - range.start) * self.m_dim * n + m * n;
+                let mut e = 0;
+                for b in 0..n {
+                    if b > 0 {
+                        let step = delta(b) - delta(b - 1);
+                        for (uk, &gk) in u.iter_mut().zip(g.iter()) {
+                            *uk += step * gk;
+                        }
+                        while e < worker.events.len() && worker.events[e].0 == b {
+                            let i = worker.events[e].1;
+                            let before = z[i] + w[i] * delta(b - 1);
+                            let after = z[i] + w[i] * delta(b);
+                            let was_on = before > zero;
+                            let h_before = if before < zero { zero } else { before };
+                            let h_after = if after < zero { zero } else { after };
+                            let correction = h_after - h_before - if was_on { w[i] * step } else { zero };
+                            let sign = if was_on { -w[i] } else { w[i] };
+                            let col = &worker.b[i * h2..(i + 1) * h2];
+                            for ((uk, gk), &ck) in u.iter_mut().zip(g.iter_mut()).zip(col) {
+                                *uk += ck * correction;
+                                *gk += ck * sign;
+                            }
+                            e += 1;
+                        }
+                    }
+                    let mut q = b3;
+                    for (&uk, &wk) in u.iter().zip(&w3) {
+                        q += (if uk < zero { zero } else { uk }) * wk;
+                    }
+                    out[base + b] = q;
+                }
+            }
+        }
+    }
+
+    /// The dense path: every variant's first-layer column, then the remaining layers as products.
+    fn dense_states(&self, range: std::ops::Range<usize>, out: &mut [T], worker: &mut WorkerScratch<T>) {
         let critic = self.critic;
         let h1 = critic.sizes()[1];
         let in_dim = self.s_dim + self.m_dim;
