@@ -109,8 +109,9 @@ impl Trainer {
         self.cfg.seed ^ step.wrapping_mul(0x9E37_79B9_7F4A_7C15)
     }
 
-    /// Evaluates the deterministic policy over `episodes` episodes; returns the returns.
-    pub fn evaluate(&mut self, episodes: usize) -> Result<Vec<f64>> {
+    /// Evaluates the policy over `episodes` episodes (deterministic, or sampled when `explore`);
+    /// returns the returns.
+    pub fn evaluate(&mut self, episodes: usize, explore: bool) -> Result<Vec<f64>> {
         let base = substream(self.cfg.seed, EVAL_SEED_STREAM).random::<u64>();
         let mut returns = Vec::with_capacity(episodes);
         let mut scratch = substream(self.cfg.seed, EVAL_SEED_STREAM + 1);
@@ -118,7 +119,7 @@ impl Trainer {
             let (mut obs, _) = self.eval_env.reset(Some(base.wrapping_add(k as u64)))?;
             let mut total = 0.0;
             loop {
-                let a = self.agent.act(&to_f32(&obs), false, &mut scratch);
+                let a = self.agent.act(&to_f32(&obs), explore, &mut scratch);
                 let s = self.eval_env.step(&to_env_action(&a, &self.low, &self.high))?;
                 total += s.reward;
                 obs = s.obs;
@@ -148,8 +149,61 @@ impl Trainer {
             wall_s,
             last_return: self.last_return,
         };
+        self.write_policy(&ck)?;
         // The state file goes last: a checkpoint without it is incomplete and is not resumed from.
         write_atomically(&ck.join("state.json"), serde_json::to_string(&state)?.as_bytes())?;
+        Ok(())
+    }
+
+    /// The portable evaluation policy: `policy.safetensors` (the acting networks, PyTorch-style
+    /// names) and `policy.json` (architecture and action mapping), readable with numpy alone
+    /// (`scripts/eval_in_mujoco.py`).
+    fn write_policy(&self, dir: &Path) -> Result<()> {
+        use learn::algos::AlgoId;
+        let algo = self.agent.algo();
+        let (kind, names): (&str, &[&str]) = match algo {
+            AlgoId::Sd2pc => ("argmax_bins", &["policy"]),
+            AlgoId::D3pc | AlgoId::Td3Dq => ("argmax_bins", &["qd"]),
+            AlgoId::Qpc => ("qpc_mixture", &["qd", "actor"]),
+            AlgoId::D3pcCa | AlgoId::Td3 | AlgoId::Ddpg => ("tanh_actor", &["actor"]),
+            AlgoId::Sac => ("sac_mean", &["actor"]),
+        };
+        let nets = self.agent.nets();
+        let mut tensors = Vec::new();
+        let mut spec = serde_json::Map::new();
+        for name in names {
+            let (_, net) = nets.iter().find(|(n, _)| n == name).expect("the algorithm has this network");
+            tensors.extend(net.net.tensors(name));
+            spec.insert(
+                name.to_string(),
+                serde_json::json!({ "sizes": net.net.sizes(), "hidden_activation": net.net.hidden_activation(), "output_activation": net.net.output_activation() }),
+            );
+        }
+        save_tensors(&dir.join("policy.safetensors"), &tensors, None)?;
+        let beta = self.agent.scalars().get("beta").and_then(|b| b.get("beta")).and_then(|b| b.as_f64());
+        let n_bins = match &self.cfg.agent {
+            learn::algos::AlgoConfig::Sd2pc(c) => Some(c.n_bins),
+            learn::algos::AlgoConfig::D3pc(c) => Some(c.n_bins),
+            learn::algos::AlgoConfig::Qpc(c) => Some(c.n_bins),
+            learn::algos::AlgoConfig::Td3Dq(c) => Some(c.n_bins),
+            _ => None,
+        };
+        let task = sim::TaskId::parse(&self.cfg.env)?;
+        let policy = serde_json::json!({
+            "env": task.name(),
+            "gym_id": task.gym_id(),
+            "algo": algo.name(),
+            "step": self.step,
+            "kind": kind,
+            "networks": spec,
+            "weights": "policy.safetensors",
+            "n_bins": n_bins,
+            "beta": beta,
+            "action_low": self.low,
+            "action_high": self.high,
+            "action_mapping": "env_action = low + (a + 1) / 2 * (high - low), a in [-1, 1]",
+        });
+        write_atomically(&dir.join("policy.json"), serde_json::to_string_pretty(&policy)?.as_bytes())?;
         Ok(())
     }
 
@@ -159,7 +213,7 @@ impl Trainer {
         let new_file = !progress_path.exists();
         let mut progress = std::fs::OpenOptions::new().create(true).append(true).open(&progress_path)?;
         if new_file {
-            writeln!(progress, "step,wall_s,episodes,episode_return,eval_mean,eval_std,updates_per_s,metrics")?;
+            writeln!(progress, "step,wall_s,episodes,episode_return,eval_mean,eval_std,eval_sampled_mean,updates_per_s,metrics")?;
         }
         let start = Instant::now();
         let mut batch = Batch::default();
@@ -196,12 +250,20 @@ impl Trainer {
             let wall = self.wall_offset + start.elapsed().as_secs_f64();
             let stop = STOP.load(Ordering::SeqCst);
             if self.step % self.cfg.eval_every == 0 || self.step == self.cfg.steps {
-                let returns = self.evaluate(self.cfg.eval_episodes)?;
+                let returns = self.evaluate(self.cfg.eval_episodes, false)?;
                 let mean = returns.iter().sum::<f64>() / returns.len() as f64;
+                // SD2PC's argmax policy has no zero-action bin with an even N; its sampled policy
+                // is logged beside it (ALGORITHMS.md, SD2PC acting).
+                let sampled = if self.agent.algo() == learn::algos::AlgoId::Sd2pc {
+                    let r = self.evaluate(self.cfg.eval_episodes, true)?;
+                    format!("{:.3}", r.iter().sum::<f64>() / r.len() as f64)
+                } else {
+                    String::new()
+                };
                 let std = (returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / returns.len() as f64).sqrt();
                 let ups = if update_time > 0.0 { updates as f64 / update_time } else { 0.0 };
                 let metrics: Vec<String> = last_metrics.iter().map(|(k, v)| format!("{k}={v:.6}")).collect();
-                writeln!(progress, "{},{wall:.1},{},{:.3},{mean:.3},{std:.3},{ups:.1},{}", self.step, self.episodes, self.last_return, metrics.join(";"))?;
+                writeln!(progress, "{},{wall:.1},{},{:.3},{mean:.3},{std:.3},{sampled},{ups:.1},{}", self.step, self.episodes, self.last_return, metrics.join(";"))?;
                 progress.flush()?;
                 log(&format!(
                     "step {:>8}/{}  {:.0} steps/s  episode return {:.1}  eval {mean:.1} ± {std:.1}",

@@ -29,15 +29,16 @@ fn train_args(dir: &Path, steps: &str) -> Vec<String> {
     a
 }
 
-/// The deterministic columns of progress.csv: step, episodes, episode_return, eval_mean, eval_std, metrics.
+/// The deterministic columns of progress.csv (all but wall time and update rate).
 fn deterministic_rows(dir: &Path) -> Vec<String> {
-    std::fs::read_to_string(dir.join("progress.csv"))
-        .unwrap()
-        .lines()
-        .skip(1)
+    let text = std::fs::read_to_string(dir.join("progress.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let keep: Vec<usize> = (0..header.len()).filter(|&i| header[i] != "wall_s" && header[i] != "updates_per_s").collect();
+    lines
         .map(|l| {
             let c: Vec<&str> = l.split(',').collect();
-            format!("{},{},{},{},{},{}", c[0], c[2], c[3], c[4], c[5], c[7])
+            keep.iter().map(|&i| c[i]).collect::<Vec<_>>().join(",")
         })
         .collect()
 }
@@ -102,6 +103,12 @@ fn bad_names_are_listed() {
 fn corrupt_checkpoint_is_a_clear_error_and_is_kept() {
     let dir = tmp("corrupt");
     assert!(d2pc().args(train_args(&dir, "500")).output().unwrap().status.success());
+    // The portable policy sits beside the checkpoint.
+    let policy: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("checkpoints/policy.json")).unwrap()).unwrap();
+    assert_eq!(policy["kind"], "tanh_actor");
+    assert_eq!(policy["gym_id"], "InvertedDoublePendulum-v5");
+    assert_eq!(policy["networks"]["actor"]["sizes"], serde_json::json!([9, 32, 32, 1]));
+    assert!(dir.join("checkpoints/policy.safetensors").exists());
     let agent = dir.join("checkpoints/agent.safetensors");
     std::fs::write(&agent, b"garbage").unwrap();
     let out = d2pc().args(["train", "--resume", dir.to_str().unwrap()]).output().unwrap();

@@ -18,7 +18,7 @@ pub struct EvalArgs {
 /// Runs `d2pc eval`: prints one JSON line with the mean, the standard deviation and each return.
 pub fn run(args: EvalArgs) -> Result<()> {
     let mut trainer = Trainer::resume(&args.run)?;
-    let returns = trainer.evaluate(args.episodes)?;
+    let returns = trainer.evaluate(args.episodes, false)?;
     let mean = returns.iter().sum::<f64>() / returns.len() as f64;
     let std = (returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / returns.len() as f64).sqrt();
     println!("{}", serde_json::json!({ "episodes": returns.len(), "mean": mean, "std": std, "returns": returns }));

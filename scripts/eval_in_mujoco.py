@@ -1,0 +1,100 @@
+#!/usr/bin/env python3
+"""Score a policy trained by `d2pc train` in Gymnasium's MuJoCo task itself.
+
+Reads `<run dir>/checkpoints/policy.json` and `policy.safetensors` (parsed with numpy alone: an
+8-byte little-endian header length, a JSON header, then the raw little-endian f32 data), runs the
+deterministic policy in `gymnasium.make(<gym_id>)` and prints the returns as one JSON line.
+
+Usage: python scripts/eval_in_mujoco.py <run dir> [--episodes 10] [--seed 0]
+Versions pinned in scripts/requirements.txt.
+"""
+
+import argparse
+import json
+import os
+import struct
+
+import gymnasium
+import numpy as np
+
+
+def load_safetensors(path):
+    with open(path, "rb") as f:
+        raw = f.read()
+    (n,) = struct.unpack("<Q", raw[:8])
+    header = json.loads(raw[8 : 8 + n])
+    data = raw[8 + n :]
+    tensors = {}
+    for name, info in header.items():
+        if name == "__metadata__":
+            continue
+        assert info["dtype"] == "F32", f"{name}: dtype {info['dtype']}"
+        lo, hi = info["data_offsets"]
+        tensors[name] = np.frombuffer(data[lo:hi], dtype="<f4").reshape(info["shape"]).astype(np.float64)
+    return tensors
+
+
+ACTIVATIONS = {"relu": lambda x: np.maximum(x, 0.0), "tanh": np.tanh, "identity": lambda x: x}
+
+
+def mlp(tensors, name, spec):
+    layers = len(spec["sizes"]) - 1
+    hidden, output = ACTIVATIONS[spec["hidden_activation"]], ACTIVATIONS[spec["output_activation"]]
+
+    def forward(x):
+        for l in range(layers):
+            x = tensors[f"{name}.{l}.weight"] @ x + tensors[f"{name}.{l}.bias"]
+            x = output(x) if l == layers - 1 else hidden(x)
+        return x
+
+    return forward
+
+
+def make_policy(policy, tensors):
+    nets = {name: mlp(tensors, name, spec) for name, spec in policy["networks"].items()}
+    kind, n = policy["kind"], policy.get("n_bins")
+    centres = None if n is None else -1.0 + (2.0 * np.arange(n) + 1.0) / n
+
+    def greedy(values):
+        return centres[np.argmax(values.reshape(-1, n), axis=1)]
+
+    if kind == "argmax_bins":
+        net = nets.get("policy") or nets["qd"]
+        return lambda obs: greedy(net(obs))
+    if kind == "qpc_mixture":
+        beta = policy["beta"]
+        return lambda obs: np.clip(beta * greedy(nets["qd"](obs)) + (1 - beta) * nets["actor"](obs), -1, 1)
+    if kind == "tanh_actor":
+        return lambda obs: nets["actor"](obs)
+    if kind == "sac_mean":
+        return lambda obs: np.tanh(nets["actor"](obs)[: len(policy["action_low"])])
+    raise ValueError(f"unknown policy kind {kind}")
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("run")
+    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    ck = os.path.join(args.run, "checkpoints")
+    with open(os.path.join(ck, "policy.json")) as f:
+        policy = json.load(f)
+    act = make_policy(policy, load_safetensors(os.path.join(ck, policy["weights"])))
+    low, high = np.array(policy["action_low"]), np.array(policy["action_high"])
+    env = gymnasium.make(policy["gym_id"])
+    returns = []
+    for k in range(args.episodes):
+        obs, _ = env.reset(seed=args.seed + k)
+        total, done = 0.0, False
+        while not done:
+            a = act(np.asarray(obs, dtype=np.float64))
+            obs, reward, terminated, truncated, _ = env.step(low + (a + 1.0) / 2.0 * (high - low))
+            total += reward
+            done = terminated or truncated
+        returns.append(total)
+    print(json.dumps({"gym_id": policy["gym_id"], "algo": policy["algo"], "step": policy["step"], "mean": float(np.mean(returns)), "std": float(np.std(returns)), "returns": returns}))
+
+
+if __name__ == "__main__":
+    main()
