@@ -21,6 +21,10 @@ enum Command {
     Train(commands::train::TrainArgs),
     /// Evaluate a run's last checkpoint with the deterministic policy.
     Eval(commands::eval::EvalArgs),
+    /// Draw evaluation return against steps: one line per algorithm, one panel per task.
+    Plot(commands::plot::PlotArgs),
+    /// Run a grid of tasks × algorithms × seeds in parallel, or write a Slurm job-array script.
+    Sweep(commands::sweep::SweepArgs),
     /// The simulator over JSON Lines: one answer `{"qpos", "qvel"}` per request line
     /// `{"qpos"?, "qvel"?, "action"?}` on standard input.
     Sim {
@@ -39,6 +43,8 @@ fn main() {
         Command::Bench(b) => commands::bench::run(b),
         Command::Train(a) => commands::train::run(a),
         Command::Eval(a) => commands::eval::run(a),
+        Command::Plot(a) => commands::plot::run(a),
+        Command::Sweep(a) => commands::sweep::run(a),
         Command::Sim { env } => commands::sim::run(&env),
     };
     if let Err(e) = result {

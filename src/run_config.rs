@@ -51,8 +51,8 @@ impl RunConfig {
     }
 
     /// Applies `key=value` settings. A key is a path into the TOML (`seed`, `agent.policy_lr`,
-    /// `agent.common.batch_size`); `agent.` and `agent.common.` may be left out. A key that does not
-    /// exist is an error naming it.
+    /// `agent.common.batch_size`); the agent's prefixes may be left out (`batch_size`). A key that
+    /// does not exist is an error naming it.
     pub fn with_settings(self, settings: &[String]) -> Result<Self> {
         let mut doc = toml::Value::try_from(&self)?;
         for s in settings {
@@ -60,7 +60,9 @@ impl RunConfig {
             let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
                 .map(|mut t| t.remove("v").expect("parsed"))
                 .unwrap_or_else(|_| toml::Value::String(value.to_string()));
-            let candidates = [key.to_string(), format!("agent.{key}"), format!("agent.common.{key}")];
+            // Short keys resolve into the agent's settings, whatever its nesting (DDPG, TD3-DQ and
+            // D3PC-CA keep their base algorithm's settings under `td3` / `d3pc`).
+            let candidates = ["", "agent.", "agent.common.", "agent.td3.", "agent.td3.common.", "agent.d3pc.", "agent.d3pc.common."].map(|p| format!("{p}{key}"));
             let path = candidates
                 .iter()
                 .find(|p| lookup(&doc, p).is_some())

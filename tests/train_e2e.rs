@@ -116,3 +116,27 @@ fn corrupt_checkpoint_is_a_clear_error_and_is_kept() {
     assert!(!out.status.success() && err.contains("agent"), "{err}");
     assert_eq!(std::fs::read(&agent).unwrap(), b"garbage");
 }
+
+#[test]
+fn sweep_runs_the_grid_and_plot_draws_it() {
+    let out = tmp("sweep");
+    let status = d2pc()
+        .args(["sweep", "--envs", "inverted_double_pendulum", "--algos", "td3,ddpg", "--seeds", "0-1", "--jobs", "2", "--out", out.to_str().unwrap(), "--", "--steps", "300", "--warmup-steps", "100", "--eval-every", "100", "--eval-episodes", "1", "--set", "hidden=[16, 16]"])
+        .output()
+        .unwrap();
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    for run in ["inverted_double_pendulum-td3-seed0", "inverted_double_pendulum-td3-seed1", "inverted_double_pendulum-ddpg-seed0", "inverted_double_pendulum-ddpg-seed1"] {
+        assert!(out.join(run).join("progress.csv").exists(), "{run} missing");
+    }
+    let svg = out.join("curves.svg");
+    let plot = d2pc().args(["plot", out.to_str().unwrap(), "-o", svg.to_str().unwrap()]).output().unwrap();
+    assert!(plot.status.success(), "{}", String::from_utf8_lossy(&plot.stderr));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("td3") && text.contains("ddpg") && text.contains("inverted_double_pendulum"));
+    assert!(std::fs::metadata(out.join("curves.png")).unwrap().len() > 1000);
+    // The Slurm script has one array task per run.
+    let slurm = d2pc().args(["sweep", "--envs", "hopper", "--algos", "sd2pc", "--seeds", "0,3", "--out", out.to_str().unwrap(), "--slurm"]).output().unwrap();
+    assert!(slurm.status.success());
+    let script = std::fs::read_to_string(out.join("sweep.slurm")).unwrap();
+    assert!(script.contains("--array=0-1") && script.contains("hopper-sd2pc-seed3"));
+}

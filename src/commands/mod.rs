@@ -2,5 +2,7 @@
 
 pub mod bench;
 pub mod eval;
+pub mod plot;
 pub mod sim;
+pub mod sweep;
 pub mod train;

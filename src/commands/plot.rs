@@ -1,0 +1,135 @@
+//! `d2pc plot`: evaluation return against steps, one line per algorithm (mean over seeds with a
+//! ±1 standard deviation band), one panel per task; written as SVG and PNG.
+
+use crate::run_config::RunConfig;
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use plotters::prelude::*;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Options of `d2pc plot`.
+#[derive(Args)]
+pub struct PlotArgs {
+    /// Run folders (or folders holding run folders, such as `runs/`).
+    #[arg(required = true)]
+    pub runs: Vec<PathBuf>,
+    /// Output file; the SVG and a PNG beside it are written.
+    #[arg(short, long, default_value = "curves.svg")]
+    pub output: PathBuf,
+}
+
+/// One run's evaluation curve.
+struct Curve {
+    env: String,
+    algo: String,
+    points: Vec<(u64, f64)>,
+}
+
+fn read_curve(dir: &Path) -> Result<Curve> {
+    let cfg = RunConfig::load(&dir.join("config.toml"))?;
+    let text = std::fs::read_to_string(dir.join("progress.csv")).with_context(|| format!("{}: no progress.csv", dir.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).with_context(|| format!("{}: progress.csv has no `{name}` column", dir.display()));
+    let (step, eval) = (col("step")?, col("eval_mean")?);
+    let mut points = Vec::new();
+    for l in lines {
+        let c: Vec<&str> = l.split(',').collect();
+        let (Some(s), Some(e)) = (c.get(step).and_then(|v| v.parse().ok()), c.get(eval).and_then(|v| v.parse().ok())) else {
+            bail!("{}: malformed progress.csv line `{l}`", dir.display());
+        };
+        points.push((s, e));
+    }
+    Ok(Curve { env: cfg.env, algo: cfg.agent.algo().name().to_string(), points })
+}
+
+fn collect_runs(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for p in paths {
+        if p.join("config.toml").exists() {
+            out.push(p.clone());
+        } else if p.is_dir() {
+            let mut children: Vec<PathBuf> = std::fs::read_dir(p)?.filter_map(|e| e.ok().map(|e| e.path())).filter(|c| c.join("config.toml").exists()).collect();
+            children.sort();
+            out.extend(children);
+        } else {
+            bail!("{} is not a run folder (no config.toml) nor a folder of runs", p.display());
+        }
+    }
+    if out.is_empty() {
+        bail!("no run folders found in {paths:?}");
+    }
+    Ok(out)
+}
+
+/// Mean and standard deviation over seeds at the steps every seed reached.
+fn aggregate(curves: &[&Curve]) -> Vec<(f64, f64, f64)> {
+    let len = curves.iter().map(|c| c.points.len()).min().unwrap_or(0);
+    (0..len)
+        .map(|i| {
+            let values: Vec<f64> = curves.iter().map(|c| c.points[i].1).collect();
+            let mean = values.iter().sum::<f64>() / values.len() as f64;
+            let sd = (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / values.len() as f64).sqrt();
+            (curves[0].points[i].0 as f64, mean, sd)
+        })
+        .collect()
+}
+
+/// Runs `d2pc plot`.
+pub fn run(args: PlotArgs) -> Result<()> {
+    let runs = collect_runs(&args.runs)?;
+    let curves: Vec<Curve> = runs.iter().map(|r| read_curve(r)).collect::<Result<_>>()?;
+    // task -> algo -> seeds
+    let mut groups: BTreeMap<&str, BTreeMap<&str, Vec<&Curve>>> = BTreeMap::new();
+    for c in &curves {
+        groups.entry(&c.env).or_default().entry(&c.algo).or_default().push(c);
+    }
+    plotters::style::register_font("sans-serif", FontStyle::Normal, include_bytes!("../../assets/DejaVuSans.ttf"))
+        .map_err(|_| anyhow::anyhow!("cannot load the embedded font"))?;
+    let svg = args.output.with_extension("svg");
+    let png = args.output.with_extension("png");
+    let (w, h) = (520 * groups.len().min(3) as u32, 380 * groups.len().div_ceil(3) as u32);
+    draw(SVGBackend::new(&svg, (w, h)).into_drawing_area(), &groups)?;
+    draw(BitMapBackend::new(&png, (w, h)).into_drawing_area(), &groups)?;
+    eprintln!("wrote {} and {} ({} runs)", svg.display(), png.display(), curves.len());
+    Ok(())
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, groups: &BTreeMap<&str, BTreeMap<&str, Vec<&Curve>>>) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let cols = groups.len().min(3);
+    let panels = root.split_evenly((groups.len().div_ceil(3), cols));
+    for (panel, (task, algos)) in panels.iter().zip(groups) {
+        let series: Vec<(&str, Vec<(f64, f64, f64)>)> = algos.iter().map(|(a, c)| (*a, aggregate(c))).collect();
+        let xmax = series.iter().flat_map(|(_, s)| s.iter().map(|p| p.0)).fold(1.0, f64::max);
+        let (ymin, ymax) = series.iter().flat_map(|(_, s)| s.iter().flat_map(|p| [p.1 - p.2, p.1 + p.2])).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        let (ymin, ymax) = if ymin.is_finite() && ymax > ymin { (ymin, ymax) } else { (0.0, 1.0) };
+        let mut chart = ChartBuilder::on(panel)
+            .caption(*task, ("sans-serif", 20))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(55)
+            .build_cartesian_2d(0.0..xmax, ymin..ymax)
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        chart.configure_mesh().x_desc("environment steps").y_desc("evaluation return").draw().map_err(|e| anyhow::anyhow!("{e}"))?;
+        for (algo, s) in &series {
+            // The same colour for an algorithm in every panel.
+            let i = learn::algos::AlgoId::parse(algo).map_or(0, |a| learn::algos::AlgoId::ALL.iter().position(|b| *b == a).unwrap_or(0));
+            let color = Palette99::pick(i).to_rgba();
+            let band: Vec<(f64, f64)> = s.iter().map(|p| (p.0, p.1 + p.2)).chain(s.iter().rev().map(|p| (p.0, p.1 - p.2))).collect();
+            chart.draw_series(std::iter::once(Polygon::new(band, color.mix(0.2)))).map_err(|e| anyhow::anyhow!("{e}"))?;
+            chart
+                .draw_series(LineSeries::new(s.iter().map(|p| (p.0, p.1)), color.stroke_width(2)))
+                .map_err(|e| anyhow::anyhow!("{e}"))?
+                .label(*algo)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+        }
+        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|e| anyhow::anyhow!("{e}"))?;
+    }
+    root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(())
+}
