@@ -207,8 +207,9 @@ impl Trainer {
         Ok(())
     }
 
-    /// Runs to `cfg.steps` (or until Ctrl-C), writing `progress.csv` and checkpoints.
-    pub fn run(&mut self, log: &mut dyn FnMut(&str)) -> Result<()> {
+    /// Runs to `cfg.steps` (or until Ctrl-C), writing `progress.csv` and checkpoints. `log` gets a
+    /// line per evaluation; `tick` gets `(step, total steps, last evaluation mean)` every 100 steps.
+    pub fn run(&mut self, log: &mut dyn FnMut(&str), tick: &mut dyn FnMut(u64, u64, f64)) -> Result<()> {
         let progress_path = self.dir.join("progress.csv");
         let new_file = !progress_path.exists();
         let mut progress = std::fs::OpenOptions::new().create(true).append(true).open(&progress_path)?;
@@ -222,6 +223,7 @@ impl Trainer {
         let (mut updates, mut update_time, mut last_metrics) = (0u64, 0.0f64, Vec::new());
         let batch_size = self.cfg.agent.common().batch_size;
         let act_dim = self.env.action_dim();
+        let mut last_eval = f64::NAN;
         while self.step < self.cfg.steps {
             self.agent.on_env_step(self.step);
             let action: Vec<f32> = if self.step < self.cfg.warmup_steps {
@@ -261,6 +263,7 @@ impl Trainer {
                     String::new()
                 };
                 let std = (returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / returns.len() as f64).sqrt();
+                last_eval = mean;
                 let ups = if update_time > 0.0 { updates as f64 / update_time } else { 0.0 };
                 let metrics: Vec<String> = last_metrics.iter().map(|(k, v)| format!("{k}={v:.6}")).collect();
                 writeln!(progress, "{},{wall:.1},{},{:.3},{mean:.3},{std:.3},{sampled},{ups:.1},{}", self.step, self.episodes, self.last_return, metrics.join(";"))?;
@@ -279,6 +282,9 @@ impl Trainer {
                 // exactly where the uninterrupted one goes on.
                 obs = self.env.reset(Some(self.boundary_seed(self.step)))?.0;
                 episode_return = 0.0;
+            }
+            if self.step % 100 == 0 {
+                tick(self.step, self.cfg.steps, last_eval);
             }
             if stop {
                 log(&format!("interrupted: checkpoint written at step {}", self.step));

@@ -84,5 +84,22 @@ pub fn run(args: TrainArgs) -> Result<()> {
         Trainer::new(cfg, &dir)?
     };
     eprintln!("run folder: {}", trainer.dir().display());
-    trainer.run(&mut |line| eprintln!("{line}"))
+    use std::io::IsTerminal;
+    if std::io::stderr().is_terminal() {
+        // A progress bar on a terminal: steps, rate, time left, last evaluation.
+        let bar = indicatif::ProgressBar::new(0);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps  {per_sec}  ETA {eta}  {msg}")
+                .expect("valid template"),
+        );
+        let result = trainer.run(&mut |line| bar.println(line), &mut |step, total, eval| {
+            bar.set_length(total);
+            bar.set_position(step);
+            bar.set_message(format!("eval {eval:.1}"));
+        });
+        bar.finish();
+        result
+    } else {
+        trainer.run(&mut |line| eprintln!("{line}"), &mut |_, _, _| {})
+    }
 }
