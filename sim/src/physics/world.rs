@@ -11,7 +11,8 @@ use std::collections::{HashMap, HashSet};
 pub struct PhysicsSettings {
     /// Rapier substeps per MuJoCo timestep (default: 1).
     pub substeps: usize,
-    /// Solver iterations per substep (default: 4).
+    /// Solver iterations per substep (default: 1: measured both faster and closer to MuJoCo's
+    /// one-step dynamics than 2 or 4, whose stiffer contacts MuJoCo's soft ones do not have).
     pub solver_iterations: usize,
     /// Contact natural frequency (Hz) of dynamic-dynamic contacts (default: Rapier's).
     pub contact_frequency: Option<f32>,
@@ -21,7 +22,7 @@ pub struct PhysicsSettings {
 
 impl Default for PhysicsSettings {
     fn default() -> Self {
-        Self { substeps: 1, solver_iterations: 4, contact_frequency: None, ground_contact_frequency: None }
+        Self { substeps: 1, solver_iterations: 1, contact_frequency: None, ground_contact_frequency: None }
     }
 }
 
