@@ -1,6 +1,6 @@
 //! Hopper-v5 (TASKS.md §3.1): hop forward; healthy while upright.
 
-use super::{clip, control_cost, ResetNoise, StepContext, Task};
+use super::{planar, ResetNoise, StepContext, Task};
 use crate::env::Info;
 use crate::physics::World;
 use crate::task_id::TaskId;
@@ -74,34 +74,21 @@ impl Task for Hopper {
         if self.cfg.exclude_current_positions_from_observation { 11 } else { 12 }
     }
     fn observe(&self, world: &World) -> Vec<f64> {
-        let skip = usize::from(self.cfg.exclude_current_positions_from_observation);
-        let (q, v) = (world.qpos(), world.qvel());
-        q[skip..].iter().copied().chain(clip(&v, -10.0, 10.0)).collect()
+        planar::observe(world, self.cfg.exclude_current_positions_from_observation)
     }
     fn position(&self, world: &World) -> [f64; 2] {
         [world.qpos()[0], 0.0]
     }
     fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
         let healthy = self.is_healthy(s.world);
-        let forward = self.cfg.forward_reward_weight * s.velocity[0];
-        let survive = if healthy { self.cfg.healthy_reward } else { 0.0 };
-        let ctrl = control_cost(self.cfg.ctrl_cost_weight, s.action);
-        let q = s.world.qpos();
-        let info = Info::from([
-            ("x_position", q[0]),
-            ("z_distance_from_origin", q[1] - 1.25),
-            ("x_velocity", s.velocity[0]),
-            ("reward_forward", forward),
-            ("reward_ctrl", -ctrl),
-            ("reward_survive", survive),
-        ]);
-        (forward + survive - ctrl, !healthy && self.cfg.terminate_when_unhealthy, info)
+        let c = &self.cfg;
+        let (reward, info) = planar::reward(s, c.forward_reward_weight, c.ctrl_cost_weight, c.healthy_reward, healthy);
+        (reward, !healthy && c.terminate_when_unhealthy, info)
     }
     fn reset_noise(&self) -> ResetNoise {
         ResetNoise::Uniform(self.cfg.reset_noise_scale)
     }
     fn reset_info(&self, world: &World) -> Info {
-        let q = world.qpos();
-        Info::from([("x_position", q[0]), ("z_distance_from_origin", q[1] - 1.25)])
+        planar::reset_info(world)
     }
 }

@@ -6,6 +6,7 @@ mod half_cheetah;
 mod hopper;
 mod humanoid;
 mod inverted_double_pendulum;
+mod planar;
 mod walker2d;
 
 pub use ant::{Ant, AntConfig};
