@@ -102,33 +102,31 @@ pub const MAX_EPISODE_STEPS: usize = 1000;
 /// The v5 task `name` (short name or Gymnasium id) with default options and the 1000-step limit.
 pub fn make(name: &str) -> Result<Box<dyn Env>> {
     let task = TaskId::parse(name)?;
-    crate::tasks::make_task(task).map(|env| -> Box<dyn Env> { Box::new(TimeLimit::new(BoxedEnv(env as Box<dyn Env>), MAX_EPISODE_STEPS)) })
+    crate::tasks::make_task(task).map(|env| -> Box<dyn Env> { Box::new(TimeLimit::new(env as Box<dyn Env>, MAX_EPISODE_STEPS)) })
 }
 
-/// A boxed environment is an environment.
-pub struct BoxedEnv(pub Box<dyn Env>);
-
-impl Env for BoxedEnv {
+/// A boxed environment is an environment (so `TimeLimit` can wrap any task).
+impl<E: Env + ?Sized> Env for Box<E> {
     fn observation_dim(&self) -> usize {
-        self.0.observation_dim()
+        (**self).observation_dim()
     }
     fn action_dim(&self) -> usize {
-        self.0.action_dim()
+        (**self).action_dim()
     }
     fn action_low(&self) -> Vec<f64> {
-        self.0.action_low()
+        (**self).action_low()
     }
     fn action_high(&self) -> Vec<f64> {
-        self.0.action_high()
+        (**self).action_high()
     }
     fn dt(&self) -> f64 {
-        self.0.dt()
+        (**self).dt()
     }
     fn reset(&mut self, seed: Option<u64>) -> Result<(Vec<f64>, Info)> {
-        self.0.reset(seed)
+        (**self).reset(seed)
     }
     fn step(&mut self, action: &[f64]) -> Result<Step> {
-        self.0.step(action)
+        (**self).step(action)
     }
 }
 

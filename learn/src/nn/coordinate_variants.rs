@@ -179,7 +179,7 @@ impl<T: Real> Shared<'_, T> {
                 let d0 = self.bins[0] - self.input[j * in_dim + self.s_dim + m];
                 for i in 0..h1 {
                     let pre = z[i] + w[i] * d0;
-                    let active = !(pre < zero) && pre != zero;
+                    let active = pre > zero;
                     worker.a[k * h1 + i] = if pre < zero { zero } else { pre };
                     worker.a[(p + k) * h1 + i] = if active { w[i] } else { zero };
                 }

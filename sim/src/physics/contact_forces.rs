@@ -18,7 +18,7 @@ impl World {
             return out;
         }
         let index_of = |h: RigidBodyHandle| self.bodies.iter().position(|b| b.handle == h).map(|i| i + 1);
-        let reference = self.reference_points_public();
+        let reference = self.reference_points();
         for pair in self.narrow_phase().contact_pairs() {
             let (co1, co2) = (&self.colliders_set()[pair.collider1], &self.colliders_set()[pair.collider2]);
             let (b1, b2) = (co1.parent().and_then(index_of), co2.parent().and_then(index_of));

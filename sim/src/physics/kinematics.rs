@@ -75,11 +75,7 @@ impl World {
 
     /// The point each body's `cinert`, `cvel` and `cfrc_ext` refer to: `subtree_com` of its
     /// top-level ancestor.
-    pub(crate) fn reference_points_public(&self) -> Vec<[f64; 3]> {
-        self.reference_points()
-    }
-
-    fn reference_points(&self) -> Vec<[f64; 3]> {
+    pub(crate) fn reference_points(&self) -> Vec<[f64; 3]> {
         let sub = self.subtree_com();
         let mut out = vec![[0.0; 3]; self.body_count()];
         for (i, b) in self.bodies.iter().enumerate() {

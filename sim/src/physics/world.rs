@@ -455,6 +455,18 @@ impl World {
         v
     }
 
+    /// Whether every joint coordinate and generalized velocity is finite (checked after every
+    /// physics step, so it reads the multibody in place rather than building `qpos`/`qvel`).
+    fn state_is_finite(&self) -> bool {
+        let mb = self.multibody();
+        mb.generalized_velocity().iter().all(|v| v.is_finite())
+            && self.joints.iter().all(|j| {
+                let joint = &mb.link(j.link).expect("link exists").joint;
+                let r = joint.joint_rot();
+                joint.coords().iter().all(|c| c.is_finite()) && [r.x, r.y, r.z, r.w].iter().all(|c| c.is_finite())
+            })
+    }
+
     /// Sets the whole simulator state: positions, velocities, and a fresh solver (no warm start,
     /// no contact cache), so the next step depends on `(qpos, qvel, ctrl)` alone.
     pub fn set_state(&mut self, qpos: &[f64], qvel: &[f64]) -> Result<()> {
@@ -569,7 +581,7 @@ impl World {
             self.pw.step_with_events(&self.hooks, &());
         }
         self.stepped = true;
-        if self.qpos().iter().chain(self.qvel().iter()).any(|v| !v.is_finite()) {
+        if !self.state_is_finite() {
             return Err(Error::Diverged(format!("{}: non-finite state after a step", self.model.companion.model.name)));
         }
         Ok(())
