@@ -39,6 +39,9 @@ pub trait Real:
     fn sqrt_(self) -> Self;
     /// Whether the value is neither infinite nor NaN.
     fn finite(self) -> bool;
+    /// `self · a + b`, fused (one rounding): only for code compiled with hardware FMA, where it
+    /// is one instruction; elsewhere it is a slow library call.
+    fn fused_mul_add(self, a: Self, b: Self) -> Self;
 }
 
 macro_rules! impl_real {
@@ -71,6 +74,10 @@ macro_rules! impl_real {
             #[inline(always)]
             fn finite(self) -> bool {
                 self.is_finite()
+            }
+            #[inline(always)]
+            fn fused_mul_add(self, a: Self, b: Self) -> Self {
+                self.mul_add(a, b)
             }
         }
     };

@@ -27,13 +27,16 @@ proptest! {
         let actions = f32s(uniform_vec(m * batch, 1.0, &mut r));
         let bins: Vec<f32> = (0..n).map(|k| -1.0 + (2 * k + 1) as f32 / n as f32).collect();
         let (sv, av) = (MatRef::from_column_major_slice(&states, s_dim, batch), MatRef::from_column_major_slice(&actions, m, batch));
-        let mut fast = vec![0.0f32; batch * m * n];
         let mut plain = vec![0.0f32; batch * m * n];
-        critic_on_coordinate_variants(&critic, sv, av, &bins, &mut fast, &mut VariantScratch::new(), Par::Seq);
         critic_on_coordinate_variants_plain(&critic, sv, av, &bins, &mut plain, &mut InferScratch::new(), &mut Vec::new(), Par::Seq);
         let scale = plain.iter().fold(1.0f32, |a, b| a.max(b.abs()));
-        for (k, (a, b)) in fast.iter().zip(&plain).enumerate() {
-            prop_assert!((a - b).abs() <= 1e-5 * scale, "row {k}: fast {a} vs plain {b}");
+        // The CPU's widest vector code, and the baseline code other CPUs run.
+        for mut scratch in [VariantScratch::new(), VariantScratch::baseline_only()] {
+            let mut fast = vec![0.0f32; batch * m * n];
+            critic_on_coordinate_variants(&critic, sv, av, &bins, &mut fast, &mut scratch, Par::Seq);
+            for (k, (a, b)) in fast.iter().zip(&plain).enumerate() {
+                prop_assert!((a - b).abs() <= 1e-5 * scale, "row {k}: fast {a} vs plain {b}");
+            }
         }
     }
 }

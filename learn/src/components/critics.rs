@@ -18,10 +18,16 @@ pub struct Critics {
     obs_dim: usize,
     act_dim: usize,
     input: Vec<f32>,
+    scratch: Vec<CriticScratch>,
+    grad_input: Vec<f32>,
+}
+
+/// What one critic's computation writes, so that the critics can run on separate threads.
+#[derive(Clone, Debug, Default)]
+struct CriticScratch {
     variants: VariantScratch,
     values: Vec<f32>,
     grad_q: Vec<f32>,
-    grad_input: Vec<f32>,
 }
 
 impl Critics {
@@ -35,11 +41,32 @@ impl Critics {
             obs_dim,
             act_dim,
             input: Vec::new(),
-            variants: VariantScratch::new(),
-            values: Vec::new(),
-            grad_q: Vec::new(),
+            scratch: vec![CriticScratch::default(); count],
             grad_input: Vec::new(),
         }
+    }
+
+    /// Runs `work(critic, its scratch, input, par)` for every critic. With several threads the
+    /// critics run side by side, the threads divided among them: they are independent, and one
+    /// small product split across threads gains far less than two products on a thread each.
+    fn for_each_critic<R: Send>(&mut self, par: Par, work: impl Fn(&mut TrainedNet, &mut CriticScratch, &[f32], Par) -> R + Sync) -> Vec<R> {
+        let threads = match par {
+            Par::Seq => 1,
+            Par::Rayon(n) => n.get(),
+        };
+        let count = self.nets.len();
+        let input = &self.input[..];
+        let pairs = self.nets.iter_mut().zip(self.scratch.iter_mut());
+        if threads < 2 || count < 2 {
+            return pairs.map(|(net, scratch)| work(net, scratch, input, par)).collect();
+        }
+        let each = threads / count;
+        let inner = if each >= 2 { Par::rayon(each) } else { Par::Seq };
+        let work = &work;
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = pairs.map(|(net, scratch)| scope.spawn(move || work(net, scratch, input, inner))).collect();
+            handles.into_iter().map(|h| h.join().expect("a critic thread panicked")).collect()
+        })
     }
 
     /// Number of critics.
@@ -66,10 +93,19 @@ impl Critics {
     /// `out = min_j Q'_j(s, a)` over the target critics (no gradient).
     pub fn target_min(&mut self, obs: &[f32], actions: &[f32], out: &mut [f32], par: Par) {
         self.fill_input(obs, actions);
-        for j in 0..self.len() {
-            let q = self.nets[j].infer_target(&self.input, par);
-            for (o, &v) in out.iter_mut().zip(q) {
-                if j == 0 || v < *o {
+        self.for_each_critic(par, |net, scratch, input, par| {
+            scratch.values.clear();
+            scratch.values.extend_from_slice(net.infer_target(input, par));
+        });
+        self.min_of_values(out);
+    }
+
+    /// `out = min_j` of each critic's `values`, in critic order.
+    fn min_of_values(&self, out: &mut [f32]) {
+        out.copy_from_slice(&self.scratch[0].values);
+        for scratch in &self.scratch[1..] {
+            for (o, &v) in out.iter_mut().zip(&scratch.values) {
+                if v < *o {
                     *o = v;
                 }
             }
@@ -79,36 +115,34 @@ impl Critics {
     /// One Adam step of every critic on `J = mean_b (Q_j(s, a) − y)²`; returns the losses.
     pub fn train(&mut self, obs: &[f32], actions: &[f32], targets: &[f32], par: Par) -> Result<Vec<f64>> {
         self.fill_input(obs, actions);
-        let mut losses = Vec::with_capacity(self.len());
-        self.grad_q.resize(targets.len(), 0.0);
-        for j in 0..self.len() {
-            let q = self.nets[j].forward(&self.input, par);
-            let loss = critic_loss(q, targets, &mut self.grad_q);
+        let results = self.for_each_critic(par, |net, scratch, input, par| {
+            scratch.grad_q.resize(targets.len(), 0.0);
+            let loss = critic_loss(net.forward(input, par), targets, &mut scratch.grad_q);
             if !loss.is_finite() {
-                return Err(Error::NonFinite { what: format!("critic {} loss", j + 1) });
+                return Err(None);
             }
-            self.nets[j].step(&self.grad_q, None, par, "critic")?;
-            losses.push(loss);
-        }
-        Ok(losses)
+            net.step(&scratch.grad_q, None, par, "critic").map_err(Some)?;
+            Ok(loss)
+        });
+        results
+            .into_iter()
+            .enumerate()
+            .map(|(j, r)| r.map_err(|e| e.unwrap_or_else(|| Error::NonFinite { what: format!("critic {} loss", j + 1) })))
+            .collect()
     }
 
     /// `out[b·M·N + m·N + n] = min_j Q_j(s_b, {bins[n], ã_b}_m)` over the online critics. These are
     /// constants of the decomposed losses: nothing here is differentiated.
     pub fn min_on_variants(&mut self, obs: &[f32], base_actions: &[f32], bins: &[f32], out: &mut [f32], par: Par) {
         let batch = obs.len() / self.obs_dim;
-        let s = MatRef::from_column_major_slice(obs, self.obs_dim, batch);
-        let a = MatRef::from_column_major_slice(base_actions, self.act_dim, batch);
-        critic_on_coordinate_variants(&self.nets[0].net, s, a, bins, out, &mut self.variants, par);
-        self.values.resize(out.len(), 0.0);
-        for j in 1..self.len() {
-            critic_on_coordinate_variants(&self.nets[j].net, s, a, bins, &mut self.values, &mut self.variants, par);
-            for (o, &v) in out.iter_mut().zip(&self.values) {
-                if v < *o {
-                    *o = v;
-                }
-            }
-        }
+        let (od, ad) = (self.obs_dim, self.act_dim);
+        let s = MatRef::from_column_major_slice(obs, od, batch);
+        let a = MatRef::from_column_major_slice(base_actions, ad, batch);
+        self.for_each_critic(par, |net, scratch, _, par| {
+            scratch.values.resize(out.len(), 0.0);
+            critic_on_coordinate_variants(&net.net, s, a, bins, &mut scratch.values, &mut scratch.variants, par);
+        });
+        self.min_of_values(out);
     }
 
     /// `Q_j(s, a)` and `∂Q_j/∂a` of online critic `j`; the critic's parameters are not touched.

@@ -22,6 +22,7 @@ pub struct VariantScratch<T: Real = f32> {
     base_pre: Vec<T>,
     action_cols: Vec<T>,
     workers: Vec<WorkerScratch<T>>,
+    baseline_only: bool,
 }
 
 /// The ping-pong activation buffers of one thread.
@@ -30,13 +31,24 @@ struct WorkerScratch<T: Real> {
     a: Vec<T>,
     b: Vec<T>,
     u: Vec<T>,
-    events: Vec<(usize, usize)>,
+    /// Per unit, the number of bins in a different state from the first bin's.
+    flips: Vec<u32>,
+    /// The switching units grouped by bin: bin `b`'s are `events[bin_starts[b]..bin_starts[b + 1]]`.
+    events: Vec<usize>,
+    bin_starts: Vec<usize>,
+    next: Vec<usize>,
 }
 
 impl<T: Real> VariantScratch<T> {
     /// Empty scratch; grows on first use.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Scratch that always runs the baseline x86-64 code, never the AVX2/AVX-512 variants: lets
+    /// the tests check the path that CPUs without those extensions take.
+    pub fn baseline_only() -> Self {
+        Self { baseline_only: true, ..Self::default() }
     }
 }
 
@@ -97,7 +109,7 @@ pub fn critic_on_coordinate_variants<T: Real>(
         Par::Rayon(n) => n.get().min(batch),
     };
     scratch.workers.resize_with(threads, WorkerScratch::default);
-    let shared = Shared { critic, base_pre: &scratch.base_pre, action_cols: &scratch.action_cols, input: &scratch.input, s_dim, m_dim, bins };
+    let shared = Shared { critic, base_pre: &scratch.base_pre, action_cols: &scratch.action_cols, input: &scratch.input, s_dim, m_dim, bins, baseline_only: scratch.baseline_only };
     if threads == 1 {
         shared.eval_states(0..batch, out, &mut scratch.workers[0]);
     } else {
@@ -124,6 +136,7 @@ struct Shared<'a, T: Real> {
     s_dim: usize,
     m_dim: usize,
     bins: &'a [T],
+    baseline_only: bool,
 }
 
 impl<T: Real> Shared<'_, T> {
@@ -149,7 +162,43 @@ impl<T: Real> Shared<'_, T> {
     /// most once, so the second layer's pre-activation `u(δ) = W₂ h(δ) + b₂` is updated from bin to
     /// bin as `u += Δ·g` (`g = W₂ (w ⊙ active)`) plus one correction per unit that switches: about
     /// four matrix-vector products per dimension instead of `N`. Exact up to rounding.
+    ///
+    /// The vector loops are compiled twice: with AVX2 and FMA where the CPU has them (chosen at
+    /// run time, so the binary stays portable), and for baseline x86-64 otherwise.
     fn sweep_states(&self, range: std::ops::Range<usize>, out: &mut [T], worker: &mut WorkerScratch<T>) {
+        #[cfg(target_arch = "x86_64")]
+        if self.baseline_only {
+            return self.sweep_states_with::<false>(range, out, worker);
+        }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F, which implies AVX2 and FMA (checked above).
+            return unsafe { self.sweep_states_avx512(range, out, worker) };
+        }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU has both features (checked above).
+            return unsafe { self.sweep_states_avx2(range, out, worker) };
+        }
+        self.sweep_states_with::<false>(range, out, worker)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn sweep_states_avx2(&self, range: std::ops::Range<usize>, out: &mut [T], worker: &mut WorkerScratch<T>) {
+        self.sweep_states_with::<true>(range, out, worker)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    unsafe fn sweep_states_avx512(&self, range: std::ops::Range<usize>, out: &mut [T], worker: &mut WorkerScratch<T>) {
+        self.sweep_states_with::<true>(range, out, worker)
+    }
+
+    /// The sweep; `FUSED` selects fused multiply-adds (only where the code has hardware FMA).
+    #[inline(always)]
+    fn sweep_states_with<const FUSED: bool>(&self, range: std::ops::Range<usize>, out: &mut [T], worker: &mut WorkerScratch<T>) {
+        let mul_add = |a: T, b: T, c: T| if FUSED { a.fused_mul_add(b, c) } else { a * b + c };
         let c = self.critic;
         let (h1, h2) = (c.sizes()[1], c.sizes()[2]);
         let n = self.bins.len();
@@ -188,33 +237,47 @@ impl<T: Real> Shared<'_, T> {
             {
                 let src = MatRef::from_column_major_slice(&worker.a[..h1 * 2 * p], h1, 2 * p);
                 let dst = faer::MatMut::from_column_major_slice_mut(&mut worker.u[..h2 * 2 * p], h2, 2 * p);
-                faer::linalg::matmul::matmul(dst, faer::Accum::Replace, w2, src, T::one_impl(), Par::Seq);
+                super::gemm::matmul(dst, faer::Accum::Replace, w2, src, T::one_impl(), Par::Seq);
             }
             for (k, &(j, m)) in chunk.iter().enumerate() {
                 let z = &self.base_pre[j * h1..(j + 1) * h1];
                 let w = &self.action_cols[m * h1..(m + 1) * h1];
                 let am = self.input[j * in_dim + self.s_dim + m];
                 let delta = |b: usize| self.bins[b] - am;
-                // Switch events: unit i changes state first at bin e (monotone in δ).
-                worker.events.clear();
-                let (d0, dn) = (delta(0), delta(n - 1));
-                for i in 0..h1 {
-                    let on0 = z[i] + w[i] * d0 > zero;
-                    let onn = z[i] + w[i] * dn > zero;
-                    if on0 != onn {
-                        let (mut lo, mut hi) = (0usize, n - 1); // state at lo = on0, at hi = onn
-                        while hi - lo > 1 {
-                            let mid = (lo + hi) / 2;
-                            if (z[i] + w[i] * delta(mid) > zero) == on0 {
-                                lo = mid;
-                            } else {
-                                hi = mid;
-                            }
-                        }
-                        worker.events.push((hi, i));
+                // Switch events. z + w·δ is monotone in δ (so is its rounding), so each unit
+                // changes state at most once: the number of bins whose state differs from the
+                // first bin's is `n − e`, with `e` the first bin in the other state. Counting is
+                // branch-free and runs across units in vector registers.
+                let d0 = delta(0);
+                worker.flips.clear();
+                worker.flips.resize(h1, 0);
+                for b in 1..n {
+                    let d = delta(b);
+                    for ((f, &zi), &wi) in worker.flips.iter_mut().zip(z).zip(w) {
+                        *f += ((zi + wi * d0 > zero) != (zi + wi * d > zero)) as u32;
                     }
                 }
-                worker.events.sort_unstable();
+                // Grouped by bin, units ascending inside a bin (a counting sort).
+                worker.bin_starts.clear();
+                worker.bin_starts.resize(n + 1, 0);
+                for &f in &worker.flips {
+                    if f > 0 {
+                        worker.bin_starts[n - f as usize + 1] += 1;
+                    }
+                }
+                for b in 0..n {
+                    worker.bin_starts[b + 1] += worker.bin_starts[b];
+                }
+                worker.events.resize(worker.bin_starts[n], 0);
+                worker.next.clear();
+                worker.next.extend_from_slice(&worker.bin_starts[..n]);
+                for (i, &f) in worker.flips.iter().enumerate() {
+                    if f > 0 {
+                        let e = n - f as usize;
+                        worker.events[worker.next[e]] = i;
+                        worker.next[e] += 1;
+                    }
+                }
                 let (u, g) = worker.u.split_at_mut(h2 * p);
                 let u = &mut u[k * h2..(k + 1) * h2];
                 let g = &mut g[k * h2..(k + 1) * h2];
@@ -222,15 +285,13 @@ impl<T: Real> Shared<'_, T> {
                     *uk += bk;
                 }
                 let base = (j - range.start) * self.m_dim * n + m * n;
-                let mut e = 0;
                 for b in 0..n {
                     if b > 0 {
                         let step = delta(b) - delta(b - 1);
                         for (uk, &gk) in u.iter_mut().zip(g.iter()) {
-                            *uk += step * gk;
+                            *uk = mul_add(step, gk, *uk);
                         }
-                        while e < worker.events.len() && worker.events[e].0 == b {
-                            let i = worker.events[e].1;
+                        for &i in &worker.events[worker.bin_starts[b]..worker.bin_starts[b + 1]] {
                             let before = z[i] + w[i] * delta(b - 1);
                             let after = z[i] + w[i] * delta(b);
                             let was_on = before > zero;
@@ -240,17 +301,12 @@ impl<T: Real> Shared<'_, T> {
                             let sign = if was_on { -w[i] } else { w[i] };
                             let col = &worker.b[i * h2..(i + 1) * h2];
                             for ((uk, gk), &ck) in u.iter_mut().zip(g.iter_mut()).zip(col) {
-                                *uk += ck * correction;
-                                *gk += ck * sign;
+                                *uk = mul_add(ck, correction, *uk);
+                                *gk = mul_add(ck, sign, *gk);
                             }
-                            e += 1;
                         }
                     }
-                    let mut q = b3;
-                    for (&uk, &wk) in u.iter().zip(&w3) {
-                        q += (if uk < zero { zero } else { uk }) * wk;
-                    }
-                    out[base + b] = q;
+                    out[base + b] = b3 + relu_dot::<T, FUSED>(u, &w3);
                 }
             }
         }
@@ -303,6 +359,32 @@ impl<T: Real> Shared<'_, T> {
             start = end;
         }
     }
+}
+
+/// `Σ_k relu(u_k) w_k` in 16 interleaved partial sums (a fixed order, so the result is
+/// deterministic) that the compiler keeps in vector registers; one running sum would wait on
+/// each addition's latency.
+#[inline(always)]
+fn relu_dot<T: Real, const FUSED: bool>(u: &[T], w: &[T]) -> T {
+    const LANES: usize = 16;
+    let zero = T::zero_impl();
+    let mut acc = [zero; LANES];
+    let (uc, wc) = (u.chunks_exact(LANES), w.chunks_exact(LANES));
+    let (ur, wr) = (uc.remainder(), wc.remainder());
+    for (us, ws) in uc.zip(wc) {
+        for l in 0..LANES {
+            let h = if us[l] < zero { zero } else { us[l] };
+            acc[l] = if FUSED { h.fused_mul_add(ws[l], acc[l]) } else { h * ws[l] + acc[l] };
+        }
+    }
+    let mut total = zero;
+    for a in acc {
+        total += a;
+    }
+    for (&uk, &wk) in ur.iter().zip(wr) {
+        total += (if uk < zero { zero } else { uk }) * wk;
+    }
+    total
 }
 
 /// The same values as [`critic_on_coordinate_variants`], by materialising all `B·M·N` joint

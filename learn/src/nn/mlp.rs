@@ -8,6 +8,7 @@
 //! averaging, copying and saving each work on one slice.
 
 use super::activation::Activation;
+use super::gemm::matmul;
 use super::init::{fill_uniform, linear_init_bound};
 use crate::real::Real;
 use faer::{Accum, MatMut, MatRef, Par};
@@ -211,7 +212,7 @@ impl<T: Real> Mlp<T> {
         } else {
             let x = MatRef::from_column_major_slice(x, i, batch);
             let dst = MatMut::from_column_major_slice_mut(out, o, batch);
-            faer::linalg::matmul::matmul(dst, Accum::Replace, self.weight(l), x, T::one_impl(), par);
+            matmul(dst, Accum::Replace, self.weight(l), x, T::one_impl(), par);
             for col in out.chunks_exact_mut(o) {
                 for (y, &b) in col.iter_mut().zip(bias) {
                     *y += b;
@@ -325,7 +326,7 @@ impl<T: Real> Mlp<T> {
             if let Some(grads) = grads.as_deref_mut() {
                 // ∂L/∂W (row-major out × in is column-major in × out) += X Δᵀ
                 let gw = MatMut::from_column_major_slice_mut(&mut grads[wr.clone()], i, o);
-                faer::linalg::matmul::matmul(gw, Accum::Add, x, d.transpose(), T::one_impl(), par);
+                matmul(gw, Accum::Add, x, d.transpose(), T::one_impl(), par);
                 let gb = &mut grads[br];
                 for col in delta.chunks_exact(o) {
                     for (g, &v) in gb.iter_mut().zip(col) {
@@ -340,7 +341,7 @@ impl<T: Real> Mlp<T> {
             delta_next.resize(i * batch, T::zero_impl());
             let wt = MatRef::from_column_major_slice(&self.params[wr], i, o);
             let dst = MatMut::from_column_major_slice_mut(&mut delta_next[..], i, batch);
-            faer::linalg::matmul::matmul(dst, Accum::Replace, wt, d, T::one_impl(), par);
+            matmul(dst, Accum::Replace, wt, d, T::one_impl(), par);
             if l > 0 {
                 self.hidden.backprop(&acts[l], delta_next);
                 std::mem::swap(delta, delta_next);

@@ -3,6 +3,7 @@
 
 mod activation;
 mod coordinate_variants;
+mod gemm;
 mod heads;
 mod init;
 mod mlp;
