@@ -109,3 +109,26 @@ fn humanoid() {
 fn inverted_double_pendulum() {
     check(InvertedDoublePendulum::new(InvertedDoublePendulumConfig::default()));
 }
+
+/// The slider's limit force (IDP observation entry 8) after one control step from each recorded
+/// state, against the observation Gymnasium returned: zero off the stop, clipped to ±10 while the
+/// cart presses on it. MuJoCo's limit is soft (it builds up over a few steps), Rapier's stiff, so
+/// the steps of first impact may differ; the rest must agree.
+#[test]
+fn inverted_double_pendulum_slider_limit_force() {
+    let g = golden(TaskId::InvertedDoublePendulum);
+    let mut env = TaskEnv::new(InvertedDoublePendulum::new(InvertedDoublePendulumConfig::default())).unwrap();
+    let (mut agree, mut engaged_both) = (0, 0);
+    for s in &g.env_steps {
+        env.world_mut().set_state(&s.qpos_before, &s.qvel_before).unwrap();
+        env.world_mut().set_ctrl(&s.action).unwrap();
+        env.world_mut().control_step().unwrap();
+        let (ours, theirs) = (env.task().observe(env.world())[8], s.returned_obs[8]);
+        agree += ((ours - theirs).abs() <= 0.5) as usize;
+        engaged_both += (ours.abs() > 1.0 && theirs.abs() > 1.0) as usize;
+    }
+    let n = g.env_steps.len();
+    println!("inverted_double_pendulum: slider limit force agrees (within 0.5) on {agree} of {n} steps; engaged in both on {engaged_both}");
+    assert!(agree * 10 >= n * 9, "slider limit force agrees on only {agree} of {n} steps");
+    assert!(engaged_both >= 3, "the limit engaged in both simulators on only {engaged_both} steps");
+}

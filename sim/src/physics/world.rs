@@ -100,6 +100,8 @@ pub struct World {
     nq: usize,
     nv: usize,
     stepped: bool,
+    /// [`World::root_slide_constraint_force`] of the last substep.
+    pub(crate) slide_limit_force: f64,
 }
 
 fn v3(a: [f64; 3]) -> Vector {
@@ -345,7 +347,7 @@ impl World {
             .map(|a| c.joint.iter().position(|j| j.name == a.joint).expect("validated"))
             .collect();
         let (nq, nv, nu) = (c.model.nq, c.model.nv, c.model.nu);
-        let mut world = Self { model, settings, pw, hooks: ContactFilter { excluded }, joints, bodies, multibody, ctrl: vec![0.0; nu], actuator_joint, nq, nv, stepped: false };
+        let mut world = Self { model, settings, pw, hooks: ContactFilter { excluded }, joints, bodies, multibody, ctrl: vec![0.0; nu], actuator_joint, nq, nv, stepped: false, slide_limit_force: 0.0 };
         let qpos0: Vec<f64> = world.model.companion.joint.iter().flat_map(|j| j.qpos0.clone()).collect();
         world.write_state(&qpos0, &vec![0.0; nv]);
         Ok(world)
@@ -577,8 +579,13 @@ impl World {
         let substeps = self.settings.substeps.max(1);
         let dt = self.timestep() as f32 / substeps as f32;
         self.pw.integration_parameters.dt = dt;
-        for _ in 0..substeps {
+        for s in 0..substeps {
+            let last = s + 1 == substeps;
+            let before = if last { self.root_slide_momentum() } else { None };
             self.pw.step_with_events(&self.hooks, &());
+            if let Some(p) = before {
+                self.slide_limit_force = self.root_slide_limit_force(p, dt as f64, forces[self.joints[0].dof_address]);
+            }
         }
         self.stepped = true;
         if !self.state_is_finite() {

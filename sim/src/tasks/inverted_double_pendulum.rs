@@ -41,13 +41,14 @@ impl Task for InvertedDoublePendulum {
         9
     }
     /// `[x, sin q1, sin q2, cos q1, cos q2, clip(qvel, ±10), clip(qfrc_constraint[0], ±10)]`.
-    /// Limitation: the slider's limit force (`qfrc_constraint[0]`) is reported as 0; it is non-zero
-    /// only while the cart presses on its ±1 stop.
+    /// The slider's limit force is non-zero only while the cart presses on its ±1 stop; it is
+    /// measured over the last physics substep, so it reads 0 right after a reset or `set_state`
+    /// (MuJoCo computes it from the state itself).
     fn observe(&self, world: &World) -> Vec<f64> {
         let (q, v) = (world.qpos(), world.qvel());
         let mut obs = vec![q[0], q[1].sin(), q[2].sin(), q[1].cos(), q[2].cos()];
         obs.extend(clip(&v, -10.0, 10.0));
-        obs.push(0.0);
+        obs.push(world.root_slide_constraint_force().clamp(-10.0, 10.0));
         obs
     }
     fn position(&self, _world: &World) -> [f64; 2] {
