@@ -30,10 +30,12 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 ASSETS = os.path.join(os.path.dirname(gymnasium.__file__), "envs", "mujoco", "assets")
 
-# task name -> (XML file, Gymnasium frame_skip)
+# model name -> (XML file, Gymnasium frame_skip); Walker2d-v4 has its own file (right foot
+# friction 0.9 instead of 1.9), the other v4 tasks use the v5 models.
 TASKS = {
     "hopper": ("hopper.xml", 4),
     "walker2d": ("walker2d_v5.xml", 4),
+    "walker2d_v4": ("walker2d.xml", 4),
     "half_cheetah": ("half_cheetah.xml", 5),
     "ant": ("ant.xml", 5),
     "humanoid": ("humanoid.xml", 5),

@@ -28,7 +28,7 @@ enum Command {
     /// The simulator over JSON Lines: one answer `{"qpos", "qvel"}` per request line
     /// `{"qpos"?, "qvel"?, "action"?}` on standard input.
     Sim {
-        /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum (or a Gymnasium id).
+        /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum (or a Gymnasium id; `Hopper-v4` etc. give v4's semantics).
         #[arg(long)]
         env: String,
     },

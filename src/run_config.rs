@@ -3,7 +3,7 @@
 use anyhow::{anyhow, bail, Context, Result};
 use learn::algos::{AlgoConfig, AlgoId};
 use serde::{Deserialize, Serialize};
-use sim::TaskId;
+use sim::TaskSpec;
 
 /// Everything that determines a training run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -34,10 +34,11 @@ pub struct RunConfig {
 impl RunConfig {
     /// The paper's protocol (ALGORITHMS.md "Protocol") for `algo` on `env`.
     pub fn protocol(env: &str, algo: &str, seed: u64) -> Result<Self> {
-        let task = TaskId::parse(env)?;
+        let spec = TaskSpec::parse(env)?;
+        let task = spec.task;
         let algo = AlgoId::parse(algo)?;
         Ok(Self {
-            env: task.name().to_string(),
+            env: spec.name(),
             seed,
             steps: 1_000_000,
             warmup_steps: 25_000,
@@ -76,7 +77,7 @@ impl RunConfig {
 
     /// Checks the run settings.
     pub fn validate(&self) -> Result<()> {
-        TaskId::parse(&self.env)?;
+        TaskSpec::parse(&self.env)?;
         if self.steps == 0 || self.eval_every == 0 || self.eval_episodes == 0 || self.checkpoint_every == 0 || self.buffer_capacity == 0 {
             bail!("steps, eval_every, eval_episodes, checkpoint_every and buffer_capacity must be positive");
         }

@@ -188,7 +188,7 @@ impl Trainer {
             learn::algos::AlgoConfig::Td3Dq(c) => Some(c.n_bins),
             _ => None,
         };
-        let task = sim::TaskId::parse(&self.cfg.env)?;
+        let task = sim::TaskSpec::parse(&self.cfg.env)?;
         let policy = serde_json::json!({
             "env": task.name(),
             "gym_id": task.gym_id(),

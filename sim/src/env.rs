@@ -2,7 +2,7 @@
 //! the registry [`make`].
 
 use crate::error::{Error, Result};
-use crate::task_id::TaskId;
+use crate::task_id::TaskSpec;
 use std::collections::BTreeMap;
 
 /// Named scalars returned beside an observation, keyed as Gymnasium's v5 `info`.
@@ -101,8 +101,8 @@ pub const MAX_EPISODE_STEPS: usize = 1000;
 
 /// The v5 task `name` (short name or Gymnasium id) with default options and the 1000-step limit.
 pub fn make(name: &str) -> Result<Box<dyn Env>> {
-    let task = TaskId::parse(name)?;
-    crate::tasks::make_task(task).map(|env| -> Box<dyn Env> { Box::new(TimeLimit::new(env as Box<dyn Env>, MAX_EPISODE_STEPS)) })
+    let spec = TaskSpec::parse(name)?;
+    crate::tasks::make_task(spec).map(|env| -> Box<dyn Env> { Box::new(TimeLimit::new(env as Box<dyn Env>, MAX_EPISODE_STEPS)) })
 }
 
 /// A boxed environment is an environment (so `TimeLimit` can wrap any task).

@@ -6,7 +6,7 @@
 //! - [`model`]: URDF + companion loading; the six converted models are embedded.
 //! - [`physics`]: the Rapier multibody [`World`](physics::World) in MuJoCo's conventions.
 //! - [`env`]: the [`Env`] interface, [`TimeLimit`] and the registry [`make`].
-//! - [`tasks`]: the six Gymnasium v5 tasks, one short file each.
+//! - [`tasks`]: the six Gymnasium v5 tasks, one short file each, and their v4 variants.
 //!
 //! # Differences from MuJoCo
 //! - Rapier's solver, not MuJoCo's: rigid-ish contacts (critically damped floor contacts) instead of
@@ -16,9 +16,9 @@
 //! - `cfrc_ext` comes from the last Rapier substep's contact impulses.
 //!
 //! # Limitations
-//! - InvertedDoublePendulum's observation reports the slider limit force as 0.
+//! - InvertedDoublePendulum's slider limit force is recovered from the last substep's momentum
+//!   balance while the cart is at its stop (Rapier keeps no multibody limit impulses).
 //! - Humanoid self-contacts use the floor's friction rule (MuJoCo's condim 1 makes them frictionless).
-//! - Only Gymnasium v5 semantics (no v4 option yet).
 
 pub mod env;
 pub mod error;
@@ -29,4 +29,4 @@ pub mod tasks;
 
 pub use error::{Error, Result};
 pub use env::{make, Env, Info, Step, TimeLimit};
-pub use task_id::TaskId;
+pub use task_id::{GymVersion, TaskId, TaskSpec};

@@ -77,3 +77,55 @@ impl TaskId {
             .ok_or_else(|| Error::UnknownTask { name: name.to_string(), known: Self::ALL.map(TaskId::name).join(", ") })
     }
 }
+
+/// The version of Gymnasium's task semantics (TASKS.md §3.8; v5 unless asked for).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum GymVersion {
+    /// `…-v4`: the healthy bonus on every step, v4's observations and info keys.
+    V4,
+    /// `…-v5`, the default.
+    #[default]
+    V5,
+}
+
+/// A task and the version of its semantics: what `sim::make` builds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct TaskSpec {
+    /// Which task.
+    pub task: TaskId,
+    /// Which version.
+    pub version: GymVersion,
+}
+
+impl TaskSpec {
+    /// Parses a short name (v5), a v5 id (`Hopper-v5`) or a v4 id (`Hopper-v4`); the error lists
+    /// the valid names.
+    pub fn parse(name: &str) -> Result<Self> {
+        if let Some(v5) = name.strip_suffix("-v4").map(|base| format!("{base}-v5")) {
+            if let Some(task) = TaskId::ALL.into_iter().find(|t| t.gym_id() == v5) {
+                return Ok(Self { task, version: GymVersion::V4 });
+            }
+        }
+        TaskId::parse(name).map(|task| Self { task, version: GymVersion::V5 }).map_err(|_| Error::UnknownTask {
+            name: name.to_string(),
+            known: format!("{} (or a Gymnasium id, v5 or v4: {})", TaskId::ALL.map(TaskId::name).join(", "), TaskId::ALL.map(TaskId::gym_id).join(", ")),
+        })
+    }
+
+    /// The name that parses back to this spec: the short name for v5, the Gymnasium id for v4.
+    pub fn name(self) -> String {
+        match self.version {
+            GymVersion::V5 => self.task.name().to_string(),
+            GymVersion::V4 => self.gym_id(),
+        }
+    }
+
+    /// Gymnasium's id (`Hopper-v4`, `Hopper-v5`).
+    pub fn gym_id(self) -> String {
+        let v5 = self.task.gym_id();
+        match self.version {
+            GymVersion::V5 => v5.to_string(),
+            GymVersion::V4 => format!("{}-v4", v5.strip_suffix("-v5").expect("v5 ids end in -v5")),
+        }
+    }
+}

@@ -13,7 +13,7 @@
 
 use anyhow::{anyhow, bail, Context, Result};
 use serde::Deserialize;
-use sim::TaskId;
+use sim::TaskSpec;
 use std::io::{BufRead, Write};
 
 /// One request line.
@@ -27,8 +27,8 @@ struct Request {
 
 /// Runs the loop until standard input closes.
 pub fn run(env: &str) -> Result<()> {
-    let task = TaskId::parse(env)?;
-    let mut env = sim::tasks::make_task(task)?;
+    let spec = TaskSpec::parse(env)?;
+    let mut env = sim::tasks::make_task(spec)?;
     let stdin = std::io::stdin();
     let mut out = std::io::stdout().lock();
     for (i, line) in stdin.lock().lines().enumerate() {

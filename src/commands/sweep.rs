@@ -47,7 +47,7 @@ fn parse_seeds(s: &str) -> Result<Vec<u64>> {
 pub fn run(args: SweepArgs) -> Result<()> {
     let seeds = parse_seeds(&args.seeds)?;
     for e in &args.envs {
-        sim::TaskId::parse(e)?;
+        sim::TaskSpec::parse(e)?;
     }
     for a in &args.algos {
         learn::algos::AlgoId::parse(a)?;

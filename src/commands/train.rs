@@ -9,7 +9,7 @@ use std::path::PathBuf;
 /// Options of `d2pc train`.
 #[derive(Args)]
 pub struct TrainArgs {
-    /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum.
+    /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum (or a Gymnasium id; `Hopper-v4` etc. give v4's semantics).
     #[arg(long, required_unless_present = "resume")]
     pub env: Option<String>,
     /// Algorithm: sd2pc, d3pc, qpc, d3pc_ca, td3_dq, sac, td3, ddpg.

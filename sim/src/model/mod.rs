@@ -3,7 +3,7 @@
 //! qpos/qvel layout). The six converted models are embedded in the binary.
 
 use crate::error::{Error, Result};
-use crate::task_id::TaskId;
+use crate::task_id::{GymVersion, TaskId};
 use serde::Deserialize;
 use std::path::Path;
 
@@ -208,6 +208,18 @@ impl Model {
             TaskId::InvertedDoublePendulum => embedded!("inverted_double_pendulum"),
         };
         Self::from_strings(urdf, toml, task.name())
+    }
+
+    /// The committed model of `task` under Gymnasium `version`: v5's, except Walker2d-v4's own
+    /// (`walker2d.xml`: right foot friction 0.9).
+    pub fn builtin_version(task: TaskId, version: GymVersion) -> Result<Self> {
+        match (task, version) {
+            (TaskId::Walker2d, GymVersion::V4) => {
+                let (urdf, toml) = embedded!("walker2d_v4");
+                Self::from_strings(urdf, toml, "walker2d_v4")
+            }
+            _ => Self::builtin(task),
+        }
     }
 
     /// A model from a URDF file and its companion TOML file.

@@ -66,7 +66,8 @@ impl Ant {
         q.iter().chain(&v).all(|x| x.is_finite()) && lo <= q[2] && q[2] <= hi
     }
 
-    fn clipped_contact_forces(&self, world: &World) -> Vec<f64> {
+    /// `clip(cfrc_ext, contact_force_range)` of all 14 bodies (the world's first), flattened.
+    pub(crate) fn clipped_contact_forces(&self, world: &World) -> Vec<f64> {
         let (lo, hi) = self.cfg.contact_force_range;
         world.cfrc_ext().iter().flatten().map(|f| f.clamp(lo, hi)).collect()
     }

@@ -1,5 +1,6 @@
-//! The six tasks with Gymnasium v5 semantics. Each file is declarative: its options, observation,
-//! named reward terms, health and reset noise; [`TaskEnv`] runs any of them on a [`World`].
+//! The six tasks with Gymnasium v5 semantics, and v4 as thin layers over them ([`v4`]). Each
+//! file is declarative: its options, observation, named reward terms, health and reset noise;
+//! [`TaskEnv`] runs any of them on a [`World`].
 
 mod ant;
 mod half_cheetah;
@@ -7,6 +8,7 @@ mod hopper;
 mod humanoid;
 mod inverted_double_pendulum;
 mod planar;
+pub mod v4;
 mod walker2d;
 
 pub use ant::{Ant, AntConfig};
@@ -14,13 +16,14 @@ pub use half_cheetah::{HalfCheetah, HalfCheetahConfig};
 pub use hopper::{Hopper, HopperConfig};
 pub use humanoid::{Humanoid, HumanoidConfig};
 pub use inverted_double_pendulum::{InvertedDoublePendulum, InvertedDoublePendulumConfig};
+pub use v4::{AntV4, HalfCheetahV4, HopperV4, HumanoidV4, InvertedDoublePendulumV4, Walker2dV4};
 pub use walker2d::{Walker2d, Walker2dConfig};
 
 use crate::env::{check_action, Env, Info, Step};
 use crate::error::{Error, Result};
 use crate::model::Model;
 use crate::physics::World;
-use crate::task_id::TaskId;
+use crate::task_id::{GymVersion, TaskId, TaskSpec};
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
 
@@ -38,6 +41,14 @@ pub struct StepContext<'a> {
 pub trait Task: Send {
     /// Which task.
     fn id(&self) -> TaskId;
+    /// Which Gymnasium version's semantics.
+    fn version(&self) -> GymVersion {
+        GymVersion::V5
+    }
+    /// The model the task runs on (the embedded one of its task by default).
+    fn model(&self) -> Result<Model> {
+        Model::builtin(self.id())
+    }
     /// Observation size.
     fn observation_dim(&self) -> usize;
     /// The observation at the world's state.
@@ -80,7 +91,7 @@ pub struct TaskEnv<T: Task> {
 impl<T: Task> TaskEnv<T> {
     /// The task on its embedded model.
     pub fn new(task: T) -> Result<Self> {
-        let model = Model::builtin(task.id())?;
+        let model = task.model()?;
         Self::with_model(task, model)
     }
 
@@ -205,15 +216,31 @@ impl<T: Task> WorldEnv for TaskEnv<T> {
     }
 }
 
-/// The task `id` with default options, unwrapped (no time limit).
-pub fn make_task(id: TaskId) -> Result<Box<dyn WorldEnv>> {
-    Ok(match id {
+/// The task with default options, unwrapped (no time limit).
+pub fn make_task(spec: TaskSpec) -> Result<Box<dyn WorldEnv>> {
+    if spec.version == GymVersion::V4 {
+        return make_task_v4(spec.task);
+    }
+    Ok(match spec.task {
         TaskId::Hopper => Box::new(TaskEnv::new(Hopper::new(HopperConfig::default()))?),
         TaskId::Walker2d => Box::new(TaskEnv::new(Walker2d::new(Walker2dConfig::default()))?),
         TaskId::HalfCheetah => Box::new(TaskEnv::new(HalfCheetah::new(HalfCheetahConfig::default()))?),
         TaskId::Ant => Box::new(TaskEnv::new(Ant::new(AntConfig::default()))?),
         TaskId::Humanoid => Box::new(TaskEnv::new(Humanoid::new(HumanoidConfig::default()))?),
         TaskId::InvertedDoublePendulum => Box::new(TaskEnv::new(InvertedDoublePendulum::new(InvertedDoublePendulumConfig::default()))?),
+    })
+}
+
+/// The v4 task with default options (Gymnasium's v4 defaults are v5's, and `use_contact_forces`
+/// off), unwrapped.
+fn make_task_v4(id: TaskId) -> Result<Box<dyn WorldEnv>> {
+    Ok(match id {
+        TaskId::Hopper => Box::new(TaskEnv::new(HopperV4(Hopper::new(HopperConfig::default())))?),
+        TaskId::Walker2d => Box::new(TaskEnv::new(Walker2dV4(Walker2d::new(Walker2dConfig::default())))?),
+        TaskId::HalfCheetah => Box::new(TaskEnv::new(HalfCheetahV4(HalfCheetah::new(HalfCheetahConfig::default())))?),
+        TaskId::Ant => Box::new(TaskEnv::new(AntV4 { base: Ant::new(AntConfig::default()), use_contact_forces: false })?),
+        TaskId::Humanoid => Box::new(TaskEnv::new(HumanoidV4(Humanoid::new(HumanoidConfig::default())))?),
+        TaskId::InvertedDoublePendulum => Box::new(TaskEnv::new(InvertedDoublePendulumV4(InvertedDoublePendulum::new(InvertedDoublePendulumConfig::default())))?),
     })
 }
 

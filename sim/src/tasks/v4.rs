@@ -1,0 +1,301 @@
+//! Gymnasium v4 semantics (TASKS.md §3.8) as thin layers over the v5 tasks: the physics, actions,
+//! health and reset noise are v5's; what changes is listed per task and composed from v5's terms.
+//!
+//! 1. The healthy bonus is paid on every step while `terminate_when_unhealthy` (the final,
+//!    unhealthy step too), and otherwise only while healthy; IDP always pays it.
+//! 2. Walker2d-v4 has its own model (right foot friction 0.9, not 1.9).
+//! 3. Ant-v4 observes 27 entries and has no contact cost unless `use_contact_forces`, which adds
+//!    the clipped `cfrc_ext` of all 14 bodies (the world's too) and the cost.
+//! 4. Humanoid-v4 observes the world body and the free-joint dofs too (376) and has no contact cost.
+//! 5. IDP-v4 observes all three entries of `qfrc_constraint` (11).
+//! 6. v4's info keys, and an empty reset info.
+
+use super::{Ant, HalfCheetah, Hopper, Humanoid, InvertedDoublePendulum, ResetNoise, StepContext, Task, Walker2d};
+use crate::env::Info;
+use crate::error::Result;
+use crate::model::Model;
+use crate::physics::World;
+use crate::task_id::{GymVersion, TaskId};
+
+/// v4's bonus rule (item 1).
+fn v4_bonus(healthy: bool, terminate_when_unhealthy: bool, healthy_reward: f64) -> f64 {
+    if healthy || terminate_when_unhealthy {
+        healthy_reward
+    } else {
+        0.0
+    }
+}
+
+/// A term of a v5 info.
+fn term(info: &Info, key: &str) -> f64 {
+    info[key]
+}
+
+/// Hopper-v4.
+pub struct HopperV4(pub Hopper);
+
+/// Walker2d-v4 (its own model).
+pub struct Walker2dV4(pub Walker2d);
+
+/// HalfCheetah-v4.
+pub struct HalfCheetahV4(pub HalfCheetah);
+
+/// Ant-v4.
+pub struct AntV4 {
+    /// The v5 task whose options apply (`include_cfrc_ext_in_observation` is v5's and unused).
+    pub base: Ant,
+    /// Observe the clipped contact forces of all 14 bodies and pay the contact cost (default: false).
+    pub use_contact_forces: bool,
+}
+
+/// Humanoid-v4.
+pub struct HumanoidV4(pub Humanoid);
+
+/// InvertedDoublePendulum-v4.
+pub struct InvertedDoublePendulumV4(pub InvertedDoublePendulum);
+
+/// The reward and info of the planar walkers and the cheetah in v4: x_position and x_velocity.
+fn planar_v4(reward_v5: f64, info: &Info, bonus: f64) -> (f64, Info) {
+    let reward = reward_v5 - info.get("reward_survive").copied().unwrap_or(0.0) + bonus;
+    (reward, Info::from([("x_position", term(info, "x_position")), ("x_velocity", term(info, "x_velocity"))]))
+}
+
+impl Task for HopperV4 {
+    fn id(&self) -> TaskId {
+        TaskId::Hopper
+    }
+    fn version(&self) -> GymVersion {
+        GymVersion::V4
+    }
+    fn observation_dim(&self) -> usize {
+        self.0.observation_dim()
+    }
+    fn observe(&self, world: &World) -> Vec<f64> {
+        self.0.observe(world)
+    }
+    fn position(&self, world: &World) -> [f64; 2] {
+        self.0.position(world)
+    }
+    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
+        let (r, terminated, info) = self.0.reward(s);
+        let c = &self.0.cfg;
+        let (r, info) = planar_v4(r, &info, v4_bonus(self.0.is_healthy(s.world), c.terminate_when_unhealthy, c.healthy_reward));
+        (r, terminated, info)
+    }
+    fn reset_noise(&self) -> ResetNoise {
+        self.0.reset_noise()
+    }
+    fn reset_info(&self, _world: &World) -> Info {
+        Info::new()
+    }
+}
+
+impl Task for Walker2dV4 {
+    fn id(&self) -> TaskId {
+        TaskId::Walker2d
+    }
+    fn version(&self) -> GymVersion {
+        GymVersion::V4
+    }
+    fn model(&self) -> Result<Model> {
+        Model::builtin_version(TaskId::Walker2d, GymVersion::V4)
+    }
+    fn observation_dim(&self) -> usize {
+        self.0.observation_dim()
+    }
+    fn observe(&self, world: &World) -> Vec<f64> {
+        self.0.observe(world)
+    }
+    fn position(&self, world: &World) -> [f64; 2] {
+        self.0.position(world)
+    }
+    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
+        let (r, terminated, info) = self.0.reward(s);
+        let c = &self.0.cfg;
+        let (r, info) = planar_v4(r, &info, v4_bonus(self.0.is_healthy(s.world), c.terminate_when_unhealthy, c.healthy_reward));
+        (r, terminated, info)
+    }
+    fn reset_noise(&self) -> ResetNoise {
+        self.0.reset_noise()
+    }
+    fn reset_info(&self, _world: &World) -> Info {
+        Info::new()
+    }
+}
+
+impl Task for HalfCheetahV4 {
+    fn id(&self) -> TaskId {
+        TaskId::HalfCheetah
+    }
+    fn version(&self) -> GymVersion {
+        GymVersion::V4
+    }
+    fn observation_dim(&self) -> usize {
+        self.0.observation_dim()
+    }
+    fn observe(&self, world: &World) -> Vec<f64> {
+        self.0.observe(world)
+    }
+    fn position(&self, world: &World) -> [f64; 2] {
+        self.0.position(world)
+    }
+    /// v5's reward; `reward_forward` was called `reward_run`.
+    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
+        let (r, terminated, info) = self.0.reward(s);
+        let info = Info::from([
+            ("x_position", term(&info, "x_position")),
+            ("x_velocity", term(&info, "x_velocity")),
+            ("reward_run", term(&info, "reward_forward")),
+            ("reward_ctrl", term(&info, "reward_ctrl")),
+        ]);
+        (r, terminated, info)
+    }
+    fn reset_noise(&self) -> ResetNoise {
+        self.0.reset_noise()
+    }
+    fn reset_info(&self, _world: &World) -> Info {
+        Info::new()
+    }
+}
+
+impl Task for AntV4 {
+    fn id(&self) -> TaskId {
+        TaskId::Ant
+    }
+    fn version(&self) -> GymVersion {
+        GymVersion::V4
+    }
+    fn observation_dim(&self) -> usize {
+        let positions = if self.base.cfg.exclude_current_positions_from_observation { 0 } else { 2 };
+        27 + positions + if self.use_contact_forces { 84 } else { 0 }
+    }
+    fn observe(&self, world: &World) -> Vec<f64> {
+        let skip = if self.base.cfg.exclude_current_positions_from_observation { 2 } else { 0 };
+        let (q, v) = (world.qpos(), world.qvel());
+        let mut obs: Vec<f64> = q[skip..].iter().chain(&v).copied().collect();
+        if self.use_contact_forces {
+            obs.extend(self.base.clipped_contact_forces(world)); // all 14 bodies, the world's (0) too
+        }
+        obs
+    }
+    fn position(&self, world: &World) -> [f64; 2] {
+        self.base.position(world)
+    }
+    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
+        let (_, terminated, info) = self.base.reward(s);
+        let c = &self.base.cfg;
+        let forward = term(&info, "reward_forward");
+        let bonus = v4_bonus(self.base.is_healthy(s.world), c.terminate_when_unhealthy, c.healthy_reward);
+        let (ctrl, contact) = (-term(&info, "reward_ctrl"), -term(&info, "reward_contact"));
+        let cost = if self.use_contact_forces { ctrl + contact } else { ctrl };
+        let torso = s.world.xpos()[1];
+        let mut out = Info::from([
+            ("reward_forward", forward),
+            ("reward_ctrl", -ctrl),
+            ("reward_survive", bonus),
+            ("x_position", torso[0]),
+            ("y_position", torso[1]),
+            ("distance_from_origin", torso[0].hypot(torso[1])),
+            ("x_velocity", term(&info, "x_velocity")),
+            ("y_velocity", term(&info, "y_velocity")),
+            ("forward_reward", forward),
+        ]);
+        if self.use_contact_forces {
+            // As Ant-v4 does: with contact forces on, `reward_ctrl` reports the contact cost.
+            out.insert("reward_ctrl", -contact);
+        }
+        (forward + bonus - cost, terminated, out)
+    }
+    fn reset_noise(&self) -> ResetNoise {
+        self.base.reset_noise()
+    }
+    fn reset_info(&self, _world: &World) -> Info {
+        Info::new()
+    }
+}
+
+impl Task for HumanoidV4 {
+    fn id(&self) -> TaskId {
+        TaskId::Humanoid
+    }
+    fn version(&self) -> GymVersion {
+        GymVersion::V4
+    }
+    fn observation_dim(&self) -> usize {
+        if self.0.cfg.exclude_current_positions_from_observation { 376 } else { 378 }
+    }
+    /// v5's blocks with the world body (`cinert`, `cvel`, `cfrc_ext`) and the free-joint dofs
+    /// (`qfrc_actuator`) kept.
+    fn observe(&self, world: &World) -> Vec<f64> {
+        let skip = if self.0.cfg.exclude_current_positions_from_observation { 2 } else { 0 };
+        let (q, v) = (world.qpos(), world.qvel());
+        let mut obs: Vec<f64> = q[skip..].iter().chain(&v).copied().collect();
+        obs.extend(world.cinert().iter().flatten());
+        obs.extend(world.cvel().iter().flatten());
+        obs.extend_from_slice(&world.qfrc_actuator());
+        obs.extend(world.cfrc_ext().iter().flatten());
+        obs
+    }
+    fn position(&self, world: &World) -> [f64; 2] {
+        self.0.position(world)
+    }
+    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
+        let (_, terminated, info) = self.0.reward(s);
+        let c = &self.0.cfg;
+        let forward = term(&info, "reward_forward");
+        let bonus = v4_bonus(self.0.is_healthy(s.world), c.terminate_when_unhealthy, c.healthy_reward);
+        let ctrl = -term(&info, "reward_ctrl");
+        let com = self.0.position(s.world);
+        let out = Info::from([
+            ("reward_linvel", forward),
+            ("reward_quadctrl", -ctrl),
+            ("reward_alive", bonus),
+            ("x_position", com[0]),
+            ("y_position", com[1]),
+            ("distance_from_origin", com[0].hypot(com[1])),
+            ("x_velocity", term(&info, "x_velocity")),
+            ("y_velocity", term(&info, "y_velocity")),
+            ("forward_reward", forward),
+        ]);
+        (forward + bonus - ctrl, terminated, out)
+    }
+    fn reset_noise(&self) -> ResetNoise {
+        self.0.reset_noise()
+    }
+    fn reset_info(&self, _world: &World) -> Info {
+        Info::new()
+    }
+}
+
+impl Task for InvertedDoublePendulumV4 {
+    fn id(&self) -> TaskId {
+        TaskId::InvertedDoublePendulum
+    }
+    fn version(&self) -> GymVersion {
+        GymVersion::V4
+    }
+    fn observation_dim(&self) -> usize {
+        11
+    }
+    /// v5's observation with the hinges' `qfrc_constraint` entries too: 0, as the hinges have
+    /// no limits and the model no contacts.
+    fn observe(&self, world: &World) -> Vec<f64> {
+        let mut obs = self.0.observe(world);
+        obs.extend([0.0, 0.0]);
+        obs
+    }
+    fn position(&self, world: &World) -> [f64; 2] {
+        self.0.position(world)
+    }
+    /// The bonus is paid on the terminal step too; the info is empty.
+    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
+        let (r, terminated, info) = self.0.reward(s);
+        (r - term(&info, "reward_survive") + self.0.cfg.healthy_reward, terminated, Info::new())
+    }
+    fn reset_noise(&self) -> ResetNoise {
+        self.0.reset_noise()
+    }
+    fn reset_info(&self, _world: &World) -> Info {
+        Info::new()
+    }
+}
