@@ -11,6 +11,7 @@
 //! - [`rng`]: the one seeded generator type.
 //! - [`tensor_io`]: safetensors save/load with shape and name checks.
 //! - [`real`]: the scalar trait (`f32` for training, `f64` for gradient checks).
+//! - [`vector_isa`]: run-time choice of AVX-512 / AVX2 variants of the hot element-wise loops.
 //! - [`bins`]: the `N`-bin grid of the decomposed policies; [`entropy`]: entropy with probability transfer.
 //! - [`losses`]: every loss and critic target as a pure function with its gradient.
 //! - [`components`]: trained networks with targets, twin critics, the decomposed Q network, the
@@ -34,6 +35,7 @@ pub mod replay_buffer;
 pub mod rng;
 pub mod soft_update;
 pub mod tensor_io;
+pub mod vector_isa;
 
 pub use error::{Error, Result};
 

@@ -13,6 +13,7 @@
 
 use super::mlp::{copy_to_column_major, Mlp};
 use crate::real::Real;
+use crate::vector_isa::VectorIsa;
 use faer::{MatRef, Par};
 
 /// Reusable buffers of [`critic_on_coordinate_variants`].
@@ -166,21 +167,15 @@ impl<T: Real> Shared<'_, T> {
     /// The vector loops are compiled twice: with AVX2 and FMA where the CPU has them (chosen at
     /// run time, so the binary stays portable), and for baseline x86-64 otherwise.
     fn sweep_states(&self, range: std::ops::Range<usize>, out: &mut [T], worker: &mut WorkerScratch<T>) {
-        #[cfg(target_arch = "x86_64")]
-        if self.baseline_only {
-            return self.sweep_states_with::<false>(range, out, worker);
+        let isa = if self.baseline_only { VectorIsa::Baseline } else { crate::vector_isa::widest() };
+        match isa {
+            // SAFETY: `widest` reported the features each variant is compiled with.
+            #[cfg(target_arch = "x86_64")]
+            VectorIsa::Avx512 => unsafe { self.sweep_states_avx512(range, out, worker) },
+            #[cfg(target_arch = "x86_64")]
+            VectorIsa::Avx2Fma => unsafe { self.sweep_states_avx2(range, out, worker) },
+            _ => self.sweep_states_with::<false>(range, out, worker),
         }
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has AVX-512F, which implies AVX2 and FMA (checked above).
-            return unsafe { self.sweep_states_avx512(range, out, worker) };
-        }
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU has both features (checked above).
-            return unsafe { self.sweep_states_avx2(range, out, worker) };
-        }
-        self.sweep_states_with::<false>(range, out, worker)
     }
 
     #[cfg(target_arch = "x86_64")]

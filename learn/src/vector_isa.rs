@@ -1,0 +1,32 @@
+//! Which vector extension the hot element-wise kernels run with, chosen at run time.
+//!
+//! The crate is compiled for baseline x86-64 so the binary runs anywhere; the few loops that
+//! dominate an update (the coordinate-variant sweep, Adam) are compiled a second and third time
+//! with `#[target_feature]` and dispatched on [`widest`]. The variants compute the same IEEE
+//! operations (fused multiply-adds only where a kernel asks for them), so a run is reproducible
+//! on one machine.
+
+/// A vector instruction set the kernels have a variant for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VectorIsa {
+    /// AVX-512F (with AVX2 and FMA).
+    Avx512,
+    /// AVX2 with FMA.
+    Avx2Fma,
+    /// Baseline x86-64 (SSE2), or any other architecture.
+    Baseline,
+}
+
+/// The widest of [`VectorIsa`] this CPU supports.
+pub fn widest() -> VectorIsa {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            return VectorIsa::Avx512;
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            return VectorIsa::Avx2Fma;
+        }
+    }
+    VectorIsa::Baseline
+}
