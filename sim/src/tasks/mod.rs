@@ -16,7 +16,7 @@ pub use half_cheetah::{HalfCheetah, HalfCheetahConfig};
 pub use hopper::{Hopper, HopperConfig};
 pub use humanoid::{Humanoid, HumanoidConfig};
 pub use inverted_double_pendulum::{InvertedDoublePendulum, InvertedDoublePendulumConfig};
-pub use v4::{AntV4, HalfCheetahV4, HopperV4, HumanoidV4, InvertedDoublePendulumV4, Walker2dV4};
+pub use v4::{AntV4, HalfCheetahV4, HumanoidV4, InvertedDoublePendulumV4, PlanarV4};
 pub use walker2d::{Walker2d, Walker2dConfig};
 
 use crate::env::{check_action, Env, Info, Step};
@@ -235,8 +235,8 @@ pub fn make_task(spec: TaskSpec) -> Result<Box<dyn WorldEnv>> {
 /// off), unwrapped.
 fn make_task_v4(id: TaskId) -> Result<Box<dyn WorldEnv>> {
     Ok(match id {
-        TaskId::Hopper => Box::new(TaskEnv::new(HopperV4(Hopper::new(HopperConfig::default())))?),
-        TaskId::Walker2d => Box::new(TaskEnv::new(Walker2dV4(Walker2d::new(Walker2dConfig::default())))?),
+        TaskId::Hopper => Box::new(TaskEnv::new(PlanarV4(Hopper::new(HopperConfig::default())))?),
+        TaskId::Walker2d => Box::new(TaskEnv::new(PlanarV4(Walker2d::new(Walker2dConfig::default())))?),
         TaskId::HalfCheetah => Box::new(TaskEnv::new(HalfCheetahV4(HalfCheetah::new(HalfCheetahConfig::default())))?),
         TaskId::Ant => Box::new(TaskEnv::new(AntV4 { base: Ant::new(AntConfig::default()), use_contact_forces: false })?),
         TaskId::Humanoid => Box::new(TaskEnv::new(HumanoidV4(Humanoid::new(HumanoidConfig::default())))?),

@@ -31,11 +31,27 @@ fn term(info: &Info, key: &str) -> f64 {
     info[key]
 }
 
-/// Hopper-v4.
-pub struct HopperV4(pub Hopper);
+/// The methods every v4 layer shares: the version, v5's reference point and reset noise, and
+/// v4's empty reset info. `$inner` is the field holding the v5 task.
+macro_rules! v4_common {
+    ($inner:tt) => {
+        fn version(&self) -> GymVersion {
+            GymVersion::V4
+        }
+        fn position(&self, world: &World) -> [f64; 2] {
+            self.$inner.position(world)
+        }
+        fn reset_noise(&self) -> ResetNoise {
+            self.$inner.reset_noise()
+        }
+        fn reset_info(&self, _world: &World) -> Info {
+            Info::new()
+        }
+    };
+}
 
-/// Walker2d-v4 (its own model).
-pub struct Walker2dV4(pub Walker2d);
+/// Hopper-v4 (`PlanarV4(Hopper)`) and Walker2d-v4 (`PlanarV4(Walker2d)`, on its own model).
+pub struct PlanarV4<T>(pub T);
 
 /// HalfCheetah-v4.
 pub struct HalfCheetahV4(pub HalfCheetah);
@@ -60,45 +76,40 @@ fn planar_v4(reward_v5: f64, info: &Info, bonus: f64) -> (f64, Info) {
     (reward, Info::from([("x_position", term(info, "x_position")), ("x_velocity", term(info, "x_velocity"))]))
 }
 
-impl Task for HopperV4 {
-    fn id(&self) -> TaskId {
-        TaskId::Hopper
+/// What v4's bonus rule reads from the planar walkers.
+pub trait PlanarWalker: Task {
+    /// Gymnasium's `is_healthy`.
+    fn healthy(&self, world: &World) -> bool;
+    /// `terminate_when_unhealthy` and `healthy_reward`.
+    fn bonus_options(&self) -> (bool, f64);
+}
+
+impl PlanarWalker for Hopper {
+    fn healthy(&self, world: &World) -> bool {
+        self.is_healthy(world)
     }
-    fn version(&self) -> GymVersion {
-        GymVersion::V4
-    }
-    fn observation_dim(&self) -> usize {
-        self.0.observation_dim()
-    }
-    fn observe(&self, world: &World) -> Vec<f64> {
-        self.0.observe(world)
-    }
-    fn position(&self, world: &World) -> [f64; 2] {
-        self.0.position(world)
-    }
-    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
-        let (r, terminated, info) = self.0.reward(s);
-        let c = &self.0.cfg;
-        let (r, info) = planar_v4(r, &info, v4_bonus(self.0.is_healthy(s.world), c.terminate_when_unhealthy, c.healthy_reward));
-        (r, terminated, info)
-    }
-    fn reset_noise(&self) -> ResetNoise {
-        self.0.reset_noise()
-    }
-    fn reset_info(&self, _world: &World) -> Info {
-        Info::new()
+    fn bonus_options(&self) -> (bool, f64) {
+        (self.cfg.terminate_when_unhealthy, self.cfg.healthy_reward)
     }
 }
 
-impl Task for Walker2dV4 {
+impl PlanarWalker for Walker2d {
+    fn healthy(&self, world: &World) -> bool {
+        self.is_healthy(world)
+    }
+    fn bonus_options(&self) -> (bool, f64) {
+        (self.cfg.terminate_when_unhealthy, self.cfg.healthy_reward)
+    }
+}
+
+impl<T: PlanarWalker> Task for PlanarV4<T> {
+    v4_common!(0);
     fn id(&self) -> TaskId {
-        TaskId::Walker2d
+        self.0.id()
     }
-    fn version(&self) -> GymVersion {
-        GymVersion::V4
-    }
+    /// Walker2d-v4's own model; Hopper-v4's is v5's.
     fn model(&self) -> Result<Model> {
-        Model::builtin_version(TaskId::Walker2d, GymVersion::V4)
+        Model::builtin_version(self.0.id(), GymVersion::V4)
     }
     fn observation_dim(&self) -> usize {
         self.0.observation_dim()
@@ -106,38 +117,24 @@ impl Task for Walker2dV4 {
     fn observe(&self, world: &World) -> Vec<f64> {
         self.0.observe(world)
     }
-    fn position(&self, world: &World) -> [f64; 2] {
-        self.0.position(world)
-    }
     fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
         let (r, terminated, info) = self.0.reward(s);
-        let c = &self.0.cfg;
-        let (r, info) = planar_v4(r, &info, v4_bonus(self.0.is_healthy(s.world), c.terminate_when_unhealthy, c.healthy_reward));
+        let (terminate_when_unhealthy, healthy_reward) = self.0.bonus_options();
+        let (r, info) = planar_v4(r, &info, v4_bonus(self.0.healthy(s.world), terminate_when_unhealthy, healthy_reward));
         (r, terminated, info)
-    }
-    fn reset_noise(&self) -> ResetNoise {
-        self.0.reset_noise()
-    }
-    fn reset_info(&self, _world: &World) -> Info {
-        Info::new()
     }
 }
 
 impl Task for HalfCheetahV4 {
+    v4_common!(0);
     fn id(&self) -> TaskId {
         TaskId::HalfCheetah
-    }
-    fn version(&self) -> GymVersion {
-        GymVersion::V4
     }
     fn observation_dim(&self) -> usize {
         self.0.observation_dim()
     }
     fn observe(&self, world: &World) -> Vec<f64> {
         self.0.observe(world)
-    }
-    fn position(&self, world: &World) -> [f64; 2] {
-        self.0.position(world)
     }
     /// v5's reward; `reward_forward` was called `reward_run`.
     fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
@@ -150,20 +147,12 @@ impl Task for HalfCheetahV4 {
         ]);
         (r, terminated, info)
     }
-    fn reset_noise(&self) -> ResetNoise {
-        self.0.reset_noise()
-    }
-    fn reset_info(&self, _world: &World) -> Info {
-        Info::new()
-    }
 }
 
 impl Task for AntV4 {
+    v4_common!(base);
     fn id(&self) -> TaskId {
         TaskId::Ant
-    }
-    fn version(&self) -> GymVersion {
-        GymVersion::V4
     }
     fn observation_dim(&self) -> usize {
         let positions = if self.base.cfg.exclude_current_positions_from_observation { 0 } else { 2 };
@@ -177,9 +166,6 @@ impl Task for AntV4 {
             obs.extend(self.base.clipped_contact_forces(world)); // all 14 bodies, the world's (0) too
         }
         obs
-    }
-    fn position(&self, world: &World) -> [f64; 2] {
-        self.base.position(world)
     }
     fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
         let (_, terminated, info) = self.base.reward(s);
@@ -206,20 +192,12 @@ impl Task for AntV4 {
         }
         (forward + bonus - cost, terminated, out)
     }
-    fn reset_noise(&self) -> ResetNoise {
-        self.base.reset_noise()
-    }
-    fn reset_info(&self, _world: &World) -> Info {
-        Info::new()
-    }
 }
 
 impl Task for HumanoidV4 {
+    v4_common!(0);
     fn id(&self) -> TaskId {
         TaskId::Humanoid
-    }
-    fn version(&self) -> GymVersion {
-        GymVersion::V4
     }
     fn observation_dim(&self) -> usize {
         if self.0.cfg.exclude_current_positions_from_observation { 376 } else { 378 }
@@ -235,9 +213,6 @@ impl Task for HumanoidV4 {
         obs.extend_from_slice(&world.qfrc_actuator());
         obs.extend(world.cfrc_ext().iter().flatten());
         obs
-    }
-    fn position(&self, world: &World) -> [f64; 2] {
-        self.0.position(world)
     }
     fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
         let (_, terminated, info) = self.0.reward(s);
@@ -259,20 +234,12 @@ impl Task for HumanoidV4 {
         ]);
         (forward + bonus - ctrl, terminated, out)
     }
-    fn reset_noise(&self) -> ResetNoise {
-        self.0.reset_noise()
-    }
-    fn reset_info(&self, _world: &World) -> Info {
-        Info::new()
-    }
 }
 
 impl Task for InvertedDoublePendulumV4 {
+    v4_common!(0);
     fn id(&self) -> TaskId {
         TaskId::InvertedDoublePendulum
-    }
-    fn version(&self) -> GymVersion {
-        GymVersion::V4
     }
     fn observation_dim(&self) -> usize {
         11
@@ -284,18 +251,9 @@ impl Task for InvertedDoublePendulumV4 {
         obs.extend([0.0, 0.0]);
         obs
     }
-    fn position(&self, world: &World) -> [f64; 2] {
-        self.0.position(world)
-    }
     /// The bonus is paid on the terminal step too; the info is empty.
     fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
         let (r, terminated, info) = self.0.reward(s);
         (r - term(&info, "reward_survive") + self.0.cfg.healthy_reward, terminated, Info::new())
-    }
-    fn reset_noise(&self) -> ResetNoise {
-        self.0.reset_noise()
-    }
-    fn reset_info(&self, _world: &World) -> Info {
-        Info::new()
     }
 }
