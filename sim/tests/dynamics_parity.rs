@@ -88,9 +88,9 @@ macro_rules! task_tests {
 }
 
 task_tests!(hopper_one_step, hopper_stays_finite, TaskId::Hopper, 0.25, 1.0);
-// Walker2d misses the thresholds (median 0.29, 90th percentile 1.06 measured, against
-// 0.25 and 1.0): these bounds pin today's fidelity so that it cannot silently get worse.
-task_tests!(walker2d_one_step, walker2d_stays_finite, TaskId::Walker2d, 0.32, 1.15);
+// Walker2d misses the median threshold (0.270 measured against 0.25; its 90th percentile
+// 0.673 meets 1.0): these bounds pin today's fidelity so that it cannot silently get worse.
+task_tests!(walker2d_one_step, walker2d_stays_finite, TaskId::Walker2d, 0.29, 1.0);
 task_tests!(half_cheetah_one_step, half_cheetah_stays_finite, TaskId::HalfCheetah, 0.25, 1.0);
 task_tests!(ant_one_step, ant_stays_finite, TaskId::Ant, 0.25, 1.0);
 task_tests!(humanoid_one_step, humanoid_stays_finite, TaskId::Humanoid, 0.25, 1.0);

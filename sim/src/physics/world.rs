@@ -18,11 +18,17 @@ pub struct PhysicsSettings {
     pub contact_frequency: Option<f32>,
     /// Contact natural frequency (Hz) of contacts with the ground (default: Rapier's).
     pub ground_contact_frequency: Option<f32>,
+    /// Joint limits are soft, as MuJoCo's are: a limited joint with `solref_limit = (τ, ζ)` gets
+    /// Rapier's limit softness with damping ratio ζ and natural frequency `scale / (2π τ ζ)` Hz
+    /// (`scale` = 1 is the literal mapping of MuJoCo's spring; default 3: measured on the
+    /// one-step test, it lowers the error of all six tasks, where 1 raises Ant's and Humanoid's
+    /// and Rapier's rigid default raises Hopper's and Walker2d's). `None`: rigid limits.
+    pub limit_frequency_scale: Option<f64>,
 }
 
 impl Default for PhysicsSettings {
     fn default() -> Self {
-        Self { substeps: 1, solver_iterations: 1, contact_frequency: None, ground_contact_frequency: None }
+        Self { substeps: 1, solver_iterations: 1, contact_frequency: None, ground_contact_frequency: None, limit_frequency_scale: Some(3.0) }
     }
 }
 
@@ -251,6 +257,11 @@ impl World {
                 if let (Some(ax), urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic) = (lim_axis, &j.joint_type) {
                     if j.limit.lower > -1e29 || j.limit.upper < 1e29 {
                         b = b.limits(ax, [j.limit.lower as f32, j.limit.upper as f32]);
+                        let solref = c.joint.iter().find(|ji| ji.name == j.name).map(|ji| (ji.solref_limit[0], ji.solref_limit[1]));
+                        if let (Some(scale), Some((tau, zeta))) = (settings.limit_frequency_scale, solref) {
+                            let frequency = scale / (2.0 * std::f64::consts::PI * tau * zeta);
+                            b = b.softness(SpringCoefficients { natural_frequency: frequency as f32, damping_ratio: zeta as f32 });
+                        }
                     }
                 }
                 pw.insert_multibody_joint(handle[&j.parent.link], handle[&j.child.link], b.build());
