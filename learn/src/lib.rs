@@ -19,7 +19,9 @@
 //! - [`algos`]: the [`Agent`](algos::Agent) interface and the eight algorithms, one file each.
 //!
 //! # Limitations
-//! - CPU only; parallelism is faer's (`Par`), inside matrix products.
+//! - CPU only. Parallelism: with `Par::rayon(n)` the twin critics run on threads of their own and
+//!   the coordinate-variant sweep splits its states across threads; faer's `Par` inside the other
+//!   products.
 //! - Only dense layers with ReLU, tanh or identity activations.
 
 pub mod adam;
