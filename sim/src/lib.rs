@@ -13,6 +13,8 @@
 //!   MuJoCo's soft `solref`/`solimp` ones, and a first-order integrator instead of RK4; the one-step
 //!   fidelity is measured in `tests/dynamics_parity.rs`.
 //! - f32 state (Rapier's precision) instead of f64.
+//! - Joint limits soft through Rapier's limit softness, mapped from each joint's `solref_limit`
+//!   with a calibrated factor (`PhysicsSettings::limit_frequency_scale`), engaged only past the limit.
 //! - `cfrc_ext` comes from the last Rapier substep's contact impulses.
 //!
 //! # Limitations
