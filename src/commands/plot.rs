@@ -115,7 +115,14 @@ where
             .y_label_area_size(55)
             .build_cartesian_2d(0.0..xmax, ymin..ymax)
             .map_err(|e| anyhow::anyhow!("{e}"))?;
-        chart.configure_mesh().x_desc("environment steps").y_desc("evaluation return").draw().map_err(|e| anyhow::anyhow!("{e}"))?;
+        chart
+            .configure_mesh()
+            .x_desc("environment steps")
+            .y_desc("evaluation return")
+            .x_label_formatter(&|x| step_label(*x))
+            .y_label_formatter(&|y| format!("{y:.0}"))
+            .draw()
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
         for (algo, s) in &series {
             // The same colour for an algorithm in every panel.
             let i = learn::algos::AlgoId::parse(algo).map_or(0, |a| learn::algos::AlgoId::ALL.iter().position(|b| *b == a).unwrap_or(0));
@@ -132,4 +139,15 @@ where
     }
     root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
     Ok(())
+}
+
+/// A step count as a short axis label: `50k`, `1.5M`, `500`.
+fn step_label(x: f64) -> String {
+    if x.abs() >= 1e6 {
+        format!("{}M", x / 1e6)
+    } else if x.abs() >= 1e3 {
+        format!("{}k", x / 1e3)
+    } else {
+        format!("{x:.0}")
+    }
 }
