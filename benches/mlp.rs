@@ -1,6 +1,8 @@
 //! Speed of the learning core: MLP forward, forward+backward and the decomposed critic evaluation
 //! (fast rank-one path against the plain `B·M·N`-row evaluation), as GFLOP/s beside faer's GEMM
-//! peak measured in the same run. Run: `cargo bench --bench mlp [-- --threads 2]`.
+//! peak measured in the same run, and the cost of `expf` before and after a faer product (the
+//! dirty-upper-register penalty that `learn`'s product wrapper removes).
+//! Run: `cargo bench --bench mlp [-- --threads 2]`.
 
 use faer::{Accum, Mat, MatRef, Par};
 use learn::nn::{critic_on_coordinate_variants, critic_on_coordinate_variants_plain, Activation, InferScratch, Mlp, MlpCache, VariantScratch};
@@ -27,6 +29,17 @@ fn quantile_time(reps: usize, q: f64, mut f: impl FnMut()) -> f64 {
     t[((reps - 1) as f64 * q) as usize]
 }
 
+/// Nanoseconds per `f32::exp` call (baseline-SSE code), over a million calls.
+fn expf_ns() -> f64 {
+    let start = Instant::now();
+    let mut acc = 0.0f32;
+    for i in 0..1_000_000 {
+        acc += std::hint::black_box(-(i as f32) * 1e-6).exp();
+    }
+    std::hint::black_box(acc);
+    start.elapsed().as_secs_f64() * 1e3
+}
+
 fn random(n: usize, rng: &mut impl Rng) -> Vec<f32> {
     (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect()
 }
@@ -41,6 +54,7 @@ fn main() {
     let mut rng = seeded(0);
     let batch = 256;
 
+    let before_products = expf_ns();
     // faer GEMM peak: the fastest run of several f32 shapes that the networks use.
     let mut peak = 0.0f64;
     for (m, k, n) in [(256, 256, 256), (256, 376, 256), (256, 256, 1024), (256, 256, 4096), (512, 512, 512)] {
@@ -51,6 +65,14 @@ fn main() {
         peak = peak.max(2.0 * (m * k * n) as f64 / s / 1e9);
     }
     println!("threads: {threads}; faer f32 GEMM peak: {peak:.1} GFLOP/s\n");
+    // The peak loop called faer directly, which leaves the upper vector registers dirty; a
+    // network pass goes through learn's product wrapper, which clears them.
+    let after_faer = expf_ns();
+    let probe = Mlp::<f32>::new(&[17, 256, 256, 6], Activation::Relu, Activation::Identity, &mut rng);
+    let probe_x = random(17 * batch, &mut rng);
+    probe.infer(MatRef::from_column_major_slice(&probe_x, 17, batch), &mut InferScratch::new(), par);
+    let after_learn = expf_ns();
+    println!("expf: {before_products:.1} ns before any product, {after_faer:.1} ns after faer's `matmul`, {after_learn:.1} ns after learn's product\n");
     println!("| network | forward GFLOP/s | % peak | forward+backward GFLOP/s | % peak |");
     println!("| --- | ---: | ---: | ---: | ---: |");
     for input in [17usize, 376] {

@@ -23,30 +23,39 @@ fn norm(v: impl Iterator<Item = f64>) -> f64 {
 }
 
 /// (median, 90th percentile) of the normalised one-step velocity error.
-fn one_step_errors(task: TaskId) -> (f64, f64) {
+/// Median and 90th percentile of the one-step error, and the medians over the transitions whose
+/// step ended with a contact and over the others (printed: where the error lives).
+fn one_step_errors(task: TaskId) -> (f64, f64, f64, f64) {
     let g = golden(task);
     let mut world = World::new(Model::builtin(task).unwrap(), PhysicsSettings::for_timestep(model_timestep(task))).unwrap();
     let scale = (g.states.iter().map(|s| norm(s.next_qvel.iter().zip(&s.qvel).map(|(a, b)| a - b)).powi(2)).sum::<f64>() / g.states.len() as f64).sqrt();
-    let mut errors: Vec<f64> = g
-        .states
-        .iter()
-        .map(|s| {
-            world.set_state(&s.qpos, &s.qvel).unwrap();
-            world.set_ctrl(&s.action).unwrap();
-            match world.control_step() {
-                Ok(()) => norm(world.qvel().iter().zip(&s.next_qvel).map(|(a, b)| a - b)) / scale,
-                Err(e) => panic!("{}: {e} from state seed {} t {}", task.name(), s.seed, s.t),
-            }
-        })
-        .collect();
-    errors.sort_by(f64::total_cmp);
-    let q = |p: f64| errors[((errors.len() - 1) as f64 * p).round() as usize];
-    (q(0.5), q(0.9))
+    let (mut errors, mut with_contact, mut without) = (Vec::new(), Vec::new(), Vec::new());
+    for s in &g.states {
+        world.set_state(&s.qpos, &s.qvel).unwrap();
+        world.set_ctrl(&s.action).unwrap();
+        if let Err(e) = world.control_step() {
+            panic!("{}: {e} from state seed {} t {}", task.name(), s.seed, s.t);
+        }
+        let e = norm(world.qvel().iter().zip(&s.next_qvel).map(|(a, b)| a - b)) / scale;
+        errors.push(e);
+        let contact = world.cfrc_ext().iter().flatten().any(|f| *f != 0.0);
+        if contact { with_contact.push(e) } else { without.push(e) }
+    }
+    (quantile(&mut errors, 0.5), quantile(&mut errors, 0.9), quantile(&mut with_contact, 0.5), quantile(&mut without, 0.5))
+}
+
+/// The `p` quantile (NaN for no values).
+fn quantile(v: &mut [f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * p).round() as usize]
 }
 
 fn dynamics(task: TaskId, max_median: f64, max_p90: f64) {
-    let (median, p90) = one_step_errors(task);
-    println!("{}: one-step velocity error median {median:.3}, 90th percentile {p90:.3}", task.name());
+    let (median, p90, contact, free) = one_step_errors(task);
+    println!("{}: one-step velocity error median {median:.3}, 90th percentile {p90:.3} (median {contact:.3} after steps with a contact, {free:.3} without)", task.name());
     assert!(median.is_finite() && p90.is_finite());
     assert!(median <= max_median, "{}: median {median} > {max_median}", task.name());
     assert!(p90 <= max_p90, "{}: 90th percentile {p90} > {max_p90}", task.name());

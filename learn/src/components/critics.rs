@@ -63,9 +63,15 @@ impl Critics {
         let each = threads / count;
         let inner = if each >= 2 { Par::rayon(each) } else { Par::Seq };
         let work = &work;
+        let mut pairs: Vec<_> = pairs.collect();
+        let (last_net, last_scratch) = pairs.pop().expect("at least two critics");
         std::thread::scope(|scope| {
-            let handles: Vec<_> = pairs.map(|(net, scratch)| scope.spawn(move || work(net, scratch, input, inner))).collect();
-            handles.into_iter().map(|h| h.join().expect("a critic thread panicked")).collect()
+            // The last critic runs on this thread; the others on threads of their own.
+            let handles: Vec<_> = pairs.into_iter().map(|(net, scratch)| scope.spawn(move || work(net, scratch, input, inner))).collect();
+            let last = work(last_net, last_scratch, input, inner);
+            let mut results: Vec<R> = handles.into_iter().map(|h| h.join().expect("a critic thread panicked")).collect();
+            results.push(last);
+            results
         })
     }
 

@@ -3,8 +3,9 @@
 //!
 //! faer's kernels use AVX/AVX-512 and return with the upper register state dirty. The rest of the
 //! crate is compiled for baseline x86-64 (SSE), and on current Intel cores every SSE instruction
-//! executed in that state pays a merge penalty: `expf` measured 5 ns per call before the first
-//! product and 200–260 ns after it, which made the softmax heads a quarter of an SD2PC update.
+//! executed in that state pays a merge penalty: `expf` measured ~5 ns per call before the first
+//! product and ~170 ns after it (`cargo bench --bench mlp` prints both), which made the softmax
+//! heads a quarter of an SD2PC update.
 //! `vzeroupper` after each product restores full speed; it changes no values.
 
 use crate::real::Real;

@@ -17,12 +17,13 @@ use crate::model::Model;
 use crate::physics::World;
 use crate::task_id::{GymVersion, TaskId};
 
-/// v4's bonus rule (item 1).
-fn v4_bonus(healthy: bool, terminate_when_unhealthy: bool, healthy_reward: f64) -> f64 {
-    if healthy || terminate_when_unhealthy {
+/// v4's bonus rule (item 1), from v5's `reward_survive` (the bonus while healthy, else 0): with
+/// `terminate_when_unhealthy` v4 pays the bonus on every step, otherwise exactly as v5 does.
+fn v4_bonus(survive_v5: f64, terminate_when_unhealthy: bool, healthy_reward: f64) -> f64 {
+    if terminate_when_unhealthy {
         healthy_reward
     } else {
-        0.0
+        survive_v5
     }
 }
 
@@ -70,33 +71,20 @@ pub struct HumanoidV4(pub Humanoid);
 /// InvertedDoublePendulum-v4.
 pub struct InvertedDoublePendulumV4(pub InvertedDoublePendulum);
 
-/// The reward and info of the planar walkers and the cheetah in v4: x_position and x_velocity.
-fn planar_v4(reward_v5: f64, info: &Info, bonus: f64) -> (f64, Info) {
-    let reward = reward_v5 - info.get("reward_survive").copied().unwrap_or(0.0) + bonus;
-    (reward, Info::from([("x_position", term(info, "x_position")), ("x_velocity", term(info, "x_velocity"))]))
-}
-
-/// What v4's bonus rule reads from the planar walkers.
+/// What v4's bonus rule reads from the planar walkers: `terminate_when_unhealthy` and
+/// `healthy_reward`.
 pub trait PlanarWalker: Task {
-    /// Gymnasium's `is_healthy`.
-    fn healthy(&self, world: &World) -> bool;
-    /// `terminate_when_unhealthy` and `healthy_reward`.
+    /// `(terminate_when_unhealthy, healthy_reward)`.
     fn bonus_options(&self) -> (bool, f64);
 }
 
 impl PlanarWalker for Hopper {
-    fn healthy(&self, world: &World) -> bool {
-        self.is_healthy(world)
-    }
     fn bonus_options(&self) -> (bool, f64) {
         (self.cfg.terminate_when_unhealthy, self.cfg.healthy_reward)
     }
 }
 
 impl PlanarWalker for Walker2d {
-    fn healthy(&self, world: &World) -> bool {
-        self.is_healthy(world)
-    }
     fn bonus_options(&self) -> (bool, f64) {
         (self.cfg.terminate_when_unhealthy, self.cfg.healthy_reward)
     }
@@ -120,8 +108,9 @@ impl<T: PlanarWalker> Task for PlanarV4<T> {
     fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
         let (r, terminated, info) = self.0.reward(s);
         let (terminate_when_unhealthy, healthy_reward) = self.0.bonus_options();
-        let (r, info) = planar_v4(r, &info, v4_bonus(self.0.healthy(s.world), terminate_when_unhealthy, healthy_reward));
-        (r, terminated, info)
+        let survive = term(&info, "reward_survive");
+        let r = r - survive + v4_bonus(survive, terminate_when_unhealthy, healthy_reward);
+        (r, terminated, Info::from([("x_position", term(&info, "x_position")), ("x_velocity", term(&info, "x_velocity"))]))
     }
 }
 
@@ -171,7 +160,7 @@ impl Task for AntV4 {
         let (_, terminated, info) = self.base.reward(s);
         let c = &self.base.cfg;
         let forward = term(&info, "reward_forward");
-        let bonus = v4_bonus(self.base.is_healthy(s.world), c.terminate_when_unhealthy, c.healthy_reward);
+        let bonus = v4_bonus(term(&info, "reward_survive"), c.terminate_when_unhealthy, c.healthy_reward);
         let (ctrl, contact) = (-term(&info, "reward_ctrl"), -term(&info, "reward_contact"));
         let cost = if self.use_contact_forces { ctrl + contact } else { ctrl };
         let torso = s.world.xpos()[1];
@@ -218,7 +207,7 @@ impl Task for HumanoidV4 {
         let (_, terminated, info) = self.0.reward(s);
         let c = &self.0.cfg;
         let forward = term(&info, "reward_forward");
-        let bonus = v4_bonus(self.0.is_healthy(s.world), c.terminate_when_unhealthy, c.healthy_reward);
+        let bonus = v4_bonus(term(&info, "reward_survive"), c.terminate_when_unhealthy, c.healthy_reward);
         let ctrl = -term(&info, "reward_ctrl");
         let com = self.0.position(s.world);
         let out = Info::from([
