@@ -14,7 +14,9 @@
 //!   fidelity is measured in `tests/dynamics_parity.rs`.
 //! - f32 state (Rapier's precision) instead of f64.
 //! - Joint limits soft through Rapier's limit softness, mapped from each joint's `solref_limit`
-//!   with a calibrated factor (`PhysicsSettings::limit_frequency_scale`), engaged only past the limit.
+//!   with a calibrated factor (`PhysicsSettings::limit_frequency_scale`), engaged only past the limit;
+//!   MuJoCo's impedance (`solimp_limit`) is kept by holding back the actuator force that pushes into
+//!   an engaged limit by `1 − d` (`physics/limits.rs`), not by MuJoCo's constraint solve.
 //! - `cfrc_ext` comes from the last Rapier substep's contact impulses.
 //!
 //! # Limitations

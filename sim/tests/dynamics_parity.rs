@@ -14,10 +14,6 @@ use sim::model::Model;
 use sim::physics::{PhysicsSettings, World};
 use sim::TaskId;
 
-fn model_timestep(task: TaskId) -> f64 {
-    Model::builtin(task).unwrap().companion.model.timestep
-}
-
 fn norm(v: impl Iterator<Item = f64>) -> f64 {
     v.map(|x| x * x).sum::<f64>().sqrt()
 }
@@ -27,7 +23,8 @@ fn norm(v: impl Iterator<Item = f64>) -> f64 {
 /// step ended with a contact and over the others (printed: where the error lives).
 fn one_step_errors(task: TaskId) -> (f64, f64, f64, f64) {
     let g = golden(task);
-    let mut world = World::new(Model::builtin(task).unwrap(), PhysicsSettings::for_timestep(model_timestep(task))).unwrap();
+    let model = Model::builtin(task).unwrap();
+    let mut world = World::new(model.clone(), PhysicsSettings::for_model(&model)).unwrap();
     let scale = (g.states.iter().map(|s| norm(s.next_qvel.iter().zip(&s.qvel).map(|(a, b)| a - b)).powi(2)).sum::<f64>() / g.states.len() as f64).sqrt();
     let (mut errors, mut with_contact, mut without) = (Vec::new(), Vec::new(), Vec::new());
     for s in &g.states {
@@ -65,7 +62,7 @@ fn dynamics(task: TaskId, max_median: f64, max_p90: f64) {
 fn stability(task: TaskId, max_depth: f64) {
     let model = Model::builtin(task).unwrap();
     for seed in 0..3u64 {
-        let mut world = World::new(model.clone(), PhysicsSettings::for_timestep(model_timestep(task))).unwrap();
+        let mut world = World::new(model.clone(), PhysicsSettings::for_model(&model)).unwrap();
         let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
         let ranges: Vec<[f64; 2]> = model.companion.actuator.iter().map(|a| a.ctrlrange).collect();
         let mut lowest = f64::INFINITY;
@@ -97,9 +94,7 @@ macro_rules! task_tests {
 }
 
 task_tests!(hopper_one_step, hopper_stays_finite, TaskId::Hopper, 0.25, 1.0);
-// Walker2d misses the median threshold (0.270 measured against 0.25; its 90th percentile
-// 0.673 meets 1.0): these bounds pin today's fidelity so that it cannot silently get worse.
-task_tests!(walker2d_one_step, walker2d_stays_finite, TaskId::Walker2d, 0.29, 1.0);
+task_tests!(walker2d_one_step, walker2d_stays_finite, TaskId::Walker2d, 0.25, 1.0);
 task_tests!(half_cheetah_one_step, half_cheetah_stays_finite, TaskId::HalfCheetah, 0.25, 1.0);
 task_tests!(ant_one_step, ant_stays_finite, TaskId::Ant, 0.25, 1.0);
 task_tests!(humanoid_one_step, humanoid_stays_finite, TaskId::Humanoid, 0.25, 1.0);

@@ -67,3 +67,13 @@ fn all_six_models_match_mujoco() {
         check(task);
     }
 }
+
+/// MuJoCo's contact filter leaves the pendulum without a single contact pair (every geom has
+/// contype 0); every other model touches the floor.
+#[test]
+fn only_the_pendulum_has_no_contact_pairs() {
+    for task in TaskId::ALL {
+        let model = Model::builtin(task).unwrap();
+        assert_eq!(model.has_contact_pairs(), task != TaskId::InvertedDoublePendulum, "{}", task.name());
+    }
+}

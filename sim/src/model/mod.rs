@@ -197,6 +197,15 @@ macro_rules! embedded {
 }
 
 impl Model {
+    /// Whether any two geoms on different bodies pass MuJoCo's contact filter
+    /// (`contype1 & conaffinity2 | contype2 & conaffinity1` non-zero).
+    pub fn has_contact_pairs(&self) -> bool {
+        let g = &self.companion.geom;
+        g.iter().enumerate().any(|(i, a)| {
+            g[i + 1..].iter().any(|b| a.body != b.body && (a.contype & b.conaffinity | b.contype & a.conaffinity) != 0)
+        })
+    }
+
     /// The committed model of `task`, embedded in the binary.
     pub fn builtin(task: TaskId) -> Result<Self> {
         let (urdf, toml) = match task {

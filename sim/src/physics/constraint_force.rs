@@ -23,7 +23,8 @@ impl World {
     }
 
     /// The root slide's constraint force from the momentum `before` the last substep of `dt`,
-    /// the actuator force `actuation` applied during it, and the state after it.
+    /// the actuator force `actuation` (before the limit holds it back: MuJoCo counts that part as
+    /// constraint force, see `limits.rs`), and the state after it.
     pub(crate) fn root_slide_limit_force(&self, before: f64, dt: f64, actuation: f64) -> f64 {
         let Some(after) = self.root_slide_momentum() else { return 0.0 };
         let info = &self.model().companion.joint[0];

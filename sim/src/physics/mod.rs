@@ -4,6 +4,7 @@
 mod constraint_force;
 mod contact_forces;
 mod kinematics;
+mod limits;
 mod world;
 
 pub use world::{PhysicsSettings, World};

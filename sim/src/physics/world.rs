@@ -2,6 +2,7 @@
 //! actuation and contact filtering.
 
 use crate::error::{Error, Result};
+use super::limits::{limit_softness, JointLimit};
 use crate::model::{GeomInfo, Model};
 use rapier3d::prelude::*;
 use std::collections::{HashMap, HashSet};
@@ -33,11 +34,14 @@ impl Default for PhysicsSettings {
 }
 
 impl PhysicsSettings {
-    /// The defaults for a model with physics timestep `timestep`: Rapier steps of at most 4 ms
-    /// (3 substeps for the 10 ms tasks, 1 for the others), which keeps contacts within about a
-    /// centimetre of the surface under random actions.
-    pub fn for_timestep(timestep: f64) -> Self {
-        Self { substeps: (timestep / 0.004 - 1e-9).ceil().max(1.0) as usize, ..Self::default() }
+    /// The defaults for `model`: Rapier steps of at most 4 ms where the model has contacts, which
+    /// keeps them within about a centimetre of the surface under random actions (3 substeps for
+    /// HalfCheetah and Ant, 1 for the 2–3 ms tasks; at 2 the Ant sinks 1.3 cm); at most 5 ms
+    /// without contacts, where substeps only buy integration accuracy (the pendulum: 2, one-step
+    /// error 0.018 against 0.012 at 3 and 0.035 at 1).
+    pub fn for_model(model: &Model) -> Self {
+        let max_step = if model.has_contact_pairs() { 0.004 } else { 0.005 };
+        Self { substeps: (model.companion.model.timestep / max_step - 1e-9).ceil().max(1.0) as usize, ..Self::default() }
     }
 }
 
@@ -103,6 +107,7 @@ pub struct World {
     multibody: MultibodyIndex,
     ctrl: Vec<f64>,
     actuator_joint: Vec<usize>,
+    limits: Vec<JointLimit>,
     nq: usize,
     nv: usize,
     stepped: bool,
@@ -257,10 +262,9 @@ impl World {
                 if let (Some(ax), urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic) = (lim_axis, &j.joint_type) {
                     if j.limit.lower > -1e29 || j.limit.upper < 1e29 {
                         b = b.limits(ax, [j.limit.lower as f32, j.limit.upper as f32]);
-                        let solref = c.joint.iter().find(|ji| ji.name == j.name).map(|ji| (ji.solref_limit[0], ji.solref_limit[1]));
-                        if let (Some(scale), Some((tau, zeta))) = (settings.limit_frequency_scale, solref) {
-                            let frequency = scale / (2.0 * std::f64::consts::PI * tau * zeta);
-                            b = b.softness(SpringCoefficients { natural_frequency: frequency as f32, damping_ratio: zeta as f32 });
+                        let solref = c.joint.iter().find(|ji| ji.name == j.name).map(|ji| ji.solref_limit.as_slice());
+                        if let Some(softness) = settings.limit_frequency_scale.zip(solref).and_then(|(scale, solref)| limit_softness(solref, scale)) {
+                            b = b.softness(softness);
                         }
                     }
                 }
@@ -357,16 +361,17 @@ impl World {
             .iter()
             .map(|a| c.joint.iter().position(|j| j.name == a.joint).expect("validated"))
             .collect();
+        let limits = c.joint.iter().filter_map(JointLimit::of).collect();
         let (nq, nv, nu) = (c.model.nq, c.model.nv, c.model.nu);
-        let mut world = Self { model, settings, pw, hooks: ContactFilter { excluded }, joints, bodies, multibody, ctrl: vec![0.0; nu], actuator_joint, nq, nv, stepped: false, slide_limit_force: 0.0 };
+        let mut world = Self { model, settings, pw, hooks: ContactFilter { excluded }, joints, bodies, multibody, ctrl: vec![0.0; nu], actuator_joint, limits, nq, nv, stepped: false, slide_limit_force: 0.0 };
         let qpos0: Vec<f64> = world.model.companion.joint.iter().flat_map(|j| j.qpos0.clone()).collect();
         world.write_state(&qpos0, &vec![0.0; nv]);
         Ok(world)
     }
 
-    /// The world of `model` with [`PhysicsSettings::for_timestep`].
+    /// The world of `model` with [`PhysicsSettings::for_model`].
     pub fn for_model(model: Model) -> Result<Self> {
-        let settings = PhysicsSettings::for_timestep(model.companion.model.timestep);
+        let settings = PhysicsSettings::for_model(&model);
         Self::new(model, settings)
     }
 
@@ -559,7 +564,15 @@ impl World {
 
     /// One physics step of `timestep`.
     pub fn step(&mut self) -> Result<()> {
-        let forces = self.qfrc_actuator();
+        let actuation = self.qfrc_actuator();
+        // An engaged limit holds back the actuator pushing into it, as MuJoCo's does (limits.rs).
+        let mut forces = actuation.clone();
+        if !self.limits.is_empty() {
+            let q = self.qpos();
+            for l in &self.limits {
+                forces[l.dof_address] *= l.actuator_factor(q[l.qpos_address], forces[l.dof_address]);
+            }
+        }
         for rb in self.pw.bodies.iter_mut() {
             rb.1.reset_forces(false);
             rb.1.reset_torques(false);
@@ -595,7 +608,7 @@ impl World {
             let before = if last { self.root_slide_momentum() } else { None };
             self.pw.step_with_events(&self.hooks, &());
             if let Some(p) = before {
-                self.slide_limit_force = self.root_slide_limit_force(p, dt as f64, forces[self.joints[0].dof_address]);
+                self.slide_limit_force = self.root_slide_limit_force(p, dt as f64, actuation[self.joints[0].dof_address]);
             }
         }
         self.stepped = true;
