@@ -134,6 +134,20 @@ fn sweep_runs_the_grid_and_plot_draws_it() {
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.contains("td3") && text.contains("ddpg") && text.contains("inverted_double_pendulum"));
     assert!(std::fs::metadata(out.join("curves.png")).unwrap().len() > 1000);
+    // The table's finals are each seed's last logged evaluation.
+    let table = d2pc().args(["plot", out.to_str().unwrap(), "-o", svg.to_str().unwrap(), "--table", "--threshold", "-1e9"]).output().unwrap();
+    assert!(table.status.success(), "{}", String::from_utf8_lossy(&table.stderr));
+    let table = String::from_utf8(table.stdout).unwrap();
+    let last_eval = |run: &str| {
+        let text = std::fs::read_to_string(out.join(run).join("progress.csv")).unwrap();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let col = header.iter().position(|h| *h == "eval_mean").unwrap();
+        text.lines().last().unwrap().split(',').nth(col).unwrap().parse::<f64>().unwrap()
+    };
+    let row = table.lines().find(|l| l.starts_with("| inverted_double_pendulum | td3 | 2 |")).unwrap_or_else(|| panic!("no td3 row in\n{table}"));
+    let finals = format!("| {:.1}, {:.1} |", last_eval("inverted_double_pendulum-td3-seed0"), last_eval("inverted_double_pendulum-td3-seed1"));
+    assert!(row.contains(&finals), "{row} lacks {finals}");
+    assert!(row.contains("| 100, 100 |"), "every evaluation passes a threshold of -1e9, the first at step 100: {row}");
     // The Slurm script has one array task per run.
     let slurm = d2pc().args(["sweep", "--envs", "hopper", "--algos", "sd2pc", "--seeds", "0,3", "--out", out.to_str().unwrap(), "--slurm"]).output().unwrap();
     assert!(slurm.status.success());

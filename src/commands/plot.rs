@@ -17,6 +17,14 @@ pub struct PlotArgs {
     /// Output file; the SVG and a PNG beside it are written.
     #[arg(short, long, default_value = "curves.svg")]
     pub output: PathBuf,
+    /// Also print a Markdown table on standard output: per task and algorithm, the final
+    /// evaluation (mean ± sample standard deviation over seeds, and per seed) and each seed's best.
+    #[arg(long)]
+    pub table: bool,
+    /// With --table: a column with the step at which each seed's evaluation first reached this
+    /// return (`–` where it never did).
+    #[arg(long, requires = "table", allow_negative_numbers = true)]
+    pub threshold: Option<f64>,
 }
 
 /// One run's evaluation curve.
@@ -93,7 +101,45 @@ pub fn run(args: PlotArgs) -> Result<()> {
     draw(SVGBackend::new(&svg, (w, h)).into_drawing_area(), &groups)?;
     draw(BitMapBackend::new(&png, (w, h)).into_drawing_area(), &groups)?;
     eprintln!("wrote {} and {} ({} runs)", svg.display(), png.display(), curves.len());
+    if args.table {
+        print!("{}", table(&groups, args.threshold));
+    }
     Ok(())
+}
+
+/// The Markdown summary of `d2pc plot --table`: one row per task and algorithm, seeds in the
+/// order of their run folders; "final" is each seed's last evaluation.
+fn table(groups: &BTreeMap<&str, BTreeMap<&str, Vec<&Curve>>>, threshold: Option<f64>) -> String {
+    let list = |v: Vec<String>| v.join(", ");
+    let first_col = threshold.map(|t| format!(" first evaluation ≥ {t} (per seed) |")).unwrap_or_default();
+    let mut out = format!("| task | algorithm | seeds |{first_col} final step (per seed) | final evaluation (mean ± sample std over seeds) | final, per seed | best, per seed |\n");
+    out += &format!("| --- | --- | ---: |{} --- | ---: | --- | --- |\n", if threshold.is_some() { " --- |" } else { "" });
+    for (task, algos) in groups {
+        for (algo, curves) in algos {
+            let last: Vec<(u64, f64)> = curves.iter().filter_map(|c| c.points.last().copied()).collect();
+            let finals: Vec<f64> = last.iter().map(|p| p.1).collect();
+            let mean = finals.iter().sum::<f64>() / finals.len().max(1) as f64;
+            // The sample standard deviation (n − 1): a spread over a handful of seeds.
+            let sd = match finals.len() {
+                0 | 1 => "–".to_string(),
+                n => format!("{:.1}", (finals.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()),
+            };
+            let first = threshold.map(|t| {
+                let steps = curves.iter().map(|c| c.points.iter().find(|p| p.1 >= t).map_or("–".to_string(), |p| p.0.to_string()));
+                format!(" {} |", list(steps.collect()))
+            });
+            let best = curves.iter().map(|c| format!("{:.1}", c.points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max)));
+            out += &format!(
+                "| {task} | {algo} | {} |{} {} | {mean:.1} ± {sd} | {} | {} |\n",
+                curves.len(),
+                first.unwrap_or_default(),
+                list(last.iter().map(|p| p.0.to_string()).collect()),
+                list(finals.iter().map(|v| format!("{v:.1}")).collect()),
+                list(best.collect()),
+            );
+        }
+    }
+    out
 }
 
 fn draw<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, groups: &BTreeMap<&str, BTreeMap<&str, Vec<&Curve>>>) -> Result<()>
