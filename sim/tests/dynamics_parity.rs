@@ -99,3 +99,27 @@ task_tests!(half_cheetah_one_step, half_cheetah_stays_finite, TaskId::HalfCheeta
 task_tests!(ant_one_step, ant_stays_finite, TaskId::Ant, 0.25, 1.0);
 task_tests!(humanoid_one_step, humanoid_stays_finite, TaskId::Humanoid, 0.25, 1.0);
 task_tests!(inverted_double_pendulum_one_step, inverted_double_pendulum_stays_finite, TaskId::InvertedDoublePendulum, 0.10, 1.0);
+
+/// A body pushed along the floor stops: from the reference pose with 1 m/s along x and zero
+/// controls, friction must bring the root's horizontal velocity under 0.05 m/s within 250 control
+/// steps. (Built joint by joint, Rapier applied no floor friction to the planar trees at all: the
+/// Hopper and Walker2d kept sliding at 0.99 and 0.76 m/s; `physics/joint_chains.rs`.)
+#[test]
+fn planar_bodies_feel_floor_friction() {
+    for task in [TaskId::Hopper, TaskId::Walker2d, TaskId::HalfCheetah, TaskId::Ant] {
+        let model = Model::builtin(task).unwrap();
+        let mut world = World::new(model.clone(), PhysicsSettings::for_model(&model)).unwrap();
+        let qpos: Vec<f64> = model.companion.joint.iter().flat_map(|j| j.qpos0.clone()).collect();
+        let mut qvel = vec![0.0; world.nv()];
+        qvel[0] = 1.0; // rootx, or the free joint's x velocity
+        world.set_state(&qpos, &qvel).unwrap();
+        world.set_ctrl(&vec![0.0; world.nu()]).unwrap();
+        let start = world.qpos()[0];
+        for _ in 0..250 {
+            world.control_step().unwrap();
+        }
+        let (travelled, speed) = (world.qpos()[0] - start, world.qvel()[0]);
+        println!("{}: slid {travelled:.3} m, horizontal velocity after 250 steps {speed:.4} m/s", task.name());
+        assert!(speed.abs() < 0.05, "{}: still sliding at {speed} m/s", task.name());
+    }
+}

@@ -13,9 +13,11 @@ use super::world::{JointKind, World};
 
 impl World {
     /// The generalized momentum along joint 0 when it is a slide from the world: `(axis · P) +
-    /// armature · q̇`. `None` for every other root.
+    /// armature · q̇`. `None` for every other root (a planar root among them: it is one joint of
+    /// three dofs, see `joint_chains.rs`).
     pub(crate) fn root_slide_momentum(&self) -> Option<f64> {
-        let j = self.joints.first().filter(|j| j.kind == JointKind::Slide && !self.bodies_set()[j.parent].is_dynamic())?;
+        let single = |j: &&super::world::JointMap| self.multibody().link(j.link).is_some_and(|l| l.joint.ndofs() == 1);
+        let j = self.joints.first().filter(|j| j.kind == JointKind::Slide && !self.bodies_set()[j.parent].is_dynamic()).filter(single)?;
         let axis = *self.bodies_set()[j.child].rotation() * j.axis;
         let linear: f64 = self.bodies.iter().map(|b| b.mass * axis.dot(self.bodies_set()[b.handle].linvel()) as f64).sum();
         let (armature, _) = self.slide_passive();

@@ -3,6 +3,7 @@
 
 mod constraint_force;
 mod contact_forces;
+mod joint_chains;
 mod kinematics;
 mod limits;
 mod world;

@@ -2,6 +2,7 @@
 //! actuation and contact filtering.
 
 use crate::error::{Error, Result};
+use super::joint_chains::{mergeable_chains, JointChain};
 use super::limits::{limit_softness, JointLimit};
 use crate::model::{GeomInfo, Model};
 use rapier3d::prelude::*;
@@ -53,6 +54,12 @@ pub(crate) struct JointMap {
     pub dof_address: usize,
     /// Index of the joint's first degree of freedom in Rapier's generalized velocity.
     pub rapier_dof: usize,
+    /// The Rapier joint coordinate holding a slide's or hinge's position (0–2 linear, 3–5
+    /// angular), and the sign between it and MuJoCo's (−1 for an axis merged as its negative).
+    pub coord: usize,
+    pub sign: f32,
+    /// For a [`JointKind::RootAxis`] slide: the root link's position along `coord` at zero.
+    pub origin: f32,
     /// Multibody link id of the joint's child link.
     pub link: usize,
     /// The child link's rigid body and its parent link's rigid body.
@@ -69,6 +76,9 @@ pub(crate) enum JointKind {
     Free,
     Slide,
     Hinge,
+    /// A slide or hinge of a chain from the world, carried by the free root it becomes
+    /// (`joint_chains.rs`): `coord` names the root's coordinate.
+    RootAxis,
 }
 
 /// A MuJoCo body's place in the world.
@@ -113,6 +123,9 @@ pub struct World {
     stepped: bool,
     /// [`World::root_slide_constraint_force`] of the last substep.
     pub(crate) slide_limit_force: f64,
+    /// The free root's turn about a [`JointKind::RootAxis`] hinge, unwrapped (a quaternion only
+    /// knows it modulo 2π; MuJoCo's hinge angle is unbounded).
+    root_angle: f64,
 }
 
 fn v3(a: [f64; 3]) -> Vector {
@@ -167,9 +180,13 @@ impl World {
             p
         }
 
+        // Chains built as one joint each, and the massless links they leave out.
+        let chains = mergeable_chains(urdf, c);
+        let left_out: HashSet<&str> = chains.iter().flat_map(|ch| ch.inner_links()).collect();
+
         // Rigid bodies and colliders: the world link is fixed and carries the floor.
         let mut handle: HashMap<String, RigidBodyHandle> = HashMap::new();
-        for link in &urdf.links {
+        for link in urdf.links.iter().filter(|l| !left_out.contains(l.name.as_str())) {
             let p = pose_of(&link.name, &parent_joint, &mut pose);
             let is_world = link.name == "world";
             let mut rb = if is_world { RigidBodyBuilder::fixed() } else { RigidBodyBuilder::dynamic() }
@@ -247,6 +264,18 @@ impl World {
                 if matches!(j.joint_type, urdf_rs::JointType::Floating) {
                     return false; // a free root: the child is the multibody's dynamic root
                 }
+                if let Some(chain) = chains.iter().find(|ch| ch.joints.iter().any(|cj| cj.name == j.name)) {
+                    if chain.from_world() {
+                        return false; // the chain's child is the multibody's free root
+                    }
+                    if chain.joints[0].name == j.name {
+                        // Contacts stay on: the chain's parent is the world link, which carries the
+                        // floor, and MuJoCo's parent filter (`ContactFilter`) spares the world.
+                        let b = GenericJointBuilder::new(chain.locked_axes()).local_frame1(urdf_pose(&j.origin));
+                        pw.insert_multibody_joint(handle[&j.parent.link], handle[chain.child()], b.build());
+                    }
+                    return false;
+                }
                 let axis = Vector::new(j.axis.xyz[0] as f32, j.axis.xyz[1] as f32, j.axis.xyz[2] as f32).normalize_or_zero();
                 let origin = urdf_pose(&j.origin);
                 let (mask, lim_axis) = match j.joint_type {
@@ -295,19 +324,43 @@ impl World {
                 "hinge" => JointKind::Hinge,
                 k => return Err(bad(format!("joint `{}` has unsupported type `{k}`", j.name))),
             };
-            let child_link = if kind == JointKind::Free { j.body.as_str() } else { link_of_joint[j.name.as_str()] };
+            let chain: Option<&JointChain> = chains.iter().find(|ch| ch.joints.iter().any(|cj| cj.name == j.name));
+            let child_link = match (kind, chain) {
+                (JointKind::Free, _) => j.body.as_str(),
+                (_, Some(ch)) => ch.child(),
+                _ => link_of_joint[j.name.as_str()],
+            };
             let (mbi, link) = link_id(&pw, child_link).ok_or_else(|| bad(format!("joint `{}` is not in the multibody", j.name)))?;
             if mbi != multibody {
                 return Err(bad(format!("joint `{}` is in a second multibody", j.name)));
             }
             let mb = pw.multibody_joints.get_multibody(multibody).expect("multibody exists");
-            let rapier_dof = mb.link(link).expect("link exists").assembly_id();
-            let parent = parent_of_link.get(child_link).map(|p| handle[*p]).unwrap_or(handle[child_link]);
+            let kind = if chain.is_some_and(|ch| ch.from_world()) { JointKind::RootAxis } else { kind };
+            let (coord, sign) = match (kind, chain) {
+                (_, Some(ch)) => ch.coords[ch.joints.iter().position(|cj| cj.name == j.name).expect("in the chain")],
+                (JointKind::Hinge, None) => (3, 1.0),
+                _ => (0, 1.0),
+            };
+            let offset = match (kind, chain) {
+                (JointKind::RootAxis, _) => coord, // a free root's dofs are its six coordinates
+                (_, Some(ch)) => ch.dof_offset(coord),
+                _ => 0,
+            };
+            let origin = match (kind, chain) {
+                (JointKind::RootAxis, Some(ch)) if coord < 3 => ch.joints[0].origin.xyz[coord] as f32,
+                _ => 0.0,
+            };
+            let rapier_dof = mb.link(link).expect("link exists").assembly_id() + offset;
+            let parent_link = chain.map_or_else(|| parent_of_link.get(child_link).copied(), |ch| Some(ch.joints[0].parent.link.as_str()));
+            let parent = parent_link.map(|p| handle[p]).unwrap_or(handle[child_link]);
             joints.push(JointMap {
                 kind,
                 qpos_address: j.qpos_address,
                 dof_address: j.dof_address,
                 rapier_dof,
+                coord,
+                sign,
+                origin,
                 link,
                 child: handle[child_link],
                 parent,
@@ -333,9 +386,8 @@ impl World {
                 mb.armature_mut()[jm.rapier_dof] = ji.armature as f32;
                 mb.frictions_mut()[jm.rapier_dof] = ji.frictionloss as f32;
                 if ji.stiffness != 0.0 {
-                    let axis = if jm.kind == JointKind::Hinge { 3 } else { 0 };
-                    let rest = (ji.springref[0] - ji.qpos0[0]) as f32;
-                    mb.link_mut(jm.link).expect("link exists").joint.set_spring(axis, ji.stiffness as f32, rest);
+                    let rest = (ji.springref[0] - ji.qpos0[0]) as f32 * jm.sign;
+                    mb.link_mut(jm.link).expect("link exists").joint.set_spring(jm.coord, ji.stiffness as f32, rest);
                 }
             }
         }
@@ -363,7 +415,7 @@ impl World {
             .collect();
         let limits = c.joint.iter().filter_map(JointLimit::of).collect();
         let (nq, nv, nu) = (c.model.nq, c.model.nv, c.model.nu);
-        let mut world = Self { model, settings, pw, hooks: ContactFilter { excluded }, joints, bodies, multibody, ctrl: vec![0.0; nu], actuator_joint, limits, nq, nv, stepped: false, slide_limit_force: 0.0 };
+        let mut world = Self { model, settings, pw, hooks: ContactFilter { excluded }, joints, bodies, multibody, ctrl: vec![0.0; nu], actuator_joint, limits, nq, nv, stepped: false, slide_limit_force: 0.0, root_angle: 0.0 };
         let qpos0: Vec<f64> = world.model.companion.joint.iter().flat_map(|j| j.qpos0.clone()).collect();
         world.write_state(&qpos0, &vec![0.0; nv]);
         Ok(world)
@@ -443,8 +495,9 @@ impl World {
                     let r = joint.joint_rot();
                     q[j.qpos_address..j.qpos_address + 7].copy_from_slice(&[c[0] as f64, c[1] as f64, c[2] as f64, r.w as f64, r.x as f64, r.y as f64, r.z as f64]);
                 }
-                JointKind::Slide => q[j.qpos_address] = c[0] as f64 + j.qpos0,
-                JointKind::Hinge => q[j.qpos_address] = c[3] as f64 + j.qpos0,
+                JointKind::Slide | JointKind::Hinge => q[j.qpos_address] = (j.sign * c[j.coord]) as f64 + j.qpos0,
+                JointKind::RootAxis if j.coord < 3 => q[j.qpos_address] = (j.sign * (c[j.coord] - j.origin)) as f64 + j.qpos0,
+                JointKind::RootAxis => q[j.qpos_address] = j.sign as f64 * self.root_angle + j.qpos0,
             }
         }
         q
@@ -467,7 +520,14 @@ impl World {
                     let w = rot.inverse() * w_world;
                     v[j.dof_address..j.dof_address + 6].copy_from_slice(&[lin.x as f64, lin.y as f64, lin.z as f64, w.x as f64, w.y as f64, w.z as f64]);
                 }
-                _ => v[j.dof_address] = gv[d] as f64,
+                JointKind::RootAxis if j.coord < 3 => {
+                    // The root's dofs are its centre of mass's velocity; the slides move its origin.
+                    let d0 = d - j.coord;
+                    let w = Vector::new(gv[d0 + 3], gv[d0 + 4], gv[d0 + 5]);
+                    let lin = Vector::new(gv[d0], gv[d0 + 1], gv[d0 + 2]) - w.cross(self.root_com_offset(j.child));
+                    v[j.dof_address] = (j.sign * lin[j.coord]) as f64;
+                }
+                _ => v[j.dof_address] = (j.sign * gv[d]) as f64,
             }
         }
         v
@@ -515,14 +575,22 @@ impl World {
                     let delta = (target * joint.joint_rot().inverse()).to_scaled_axis();
                     disp[d + 3..d + 6].copy_from_slice(&[delta.x, delta.y, delta.z]);
                 }
-                JointKind::Slide => disp[d] = (qpos[j.qpos_address] - j.qpos0) as f32 - c[0],
-                JointKind::Hinge => disp[d] = (qpos[j.qpos_address] - j.qpos0) as f32 - c[3],
+                JointKind::Slide | JointKind::Hinge => disp[d] = j.sign * (qpos[j.qpos_address] - j.qpos0) as f32 - c[j.coord],
+                JointKind::RootAxis if j.coord < 3 => disp[d] = j.origin + j.sign * (qpos[j.qpos_address] - j.qpos0) as f32 - c[j.coord],
+                JointKind::RootAxis => {
+                    let angle = j.sign as f64 * (qpos[j.qpos_address] - j.qpos0);
+                    self.root_angle = angle;
+                    let target = Rotation::from_axis_angle(Vector::ith(j.coord - 3, 1.0), angle as f32);
+                    let delta = (target * joint.joint_rot().inverse()).to_scaled_axis();
+                    let d0 = d - j.coord;
+                    disp[d0 + 3..d0 + 6].copy_from_slice(&[delta.x, delta.y, delta.z]);
+                }
             }
         }
         mb.apply_displacements(&disp);
         mb.forward_kinematics(&self.pw.bodies, false);
         mb.update_rigid_bodies(&mut self.pw.bodies, true);
-        let com_offset = joints.iter().find(|j| j.kind == JointKind::Free).map(|j| self.root_com_offset(j.child));
+        let com_offset = joints.iter().find(|j| matches!(j.kind, JointKind::Free | JointKind::RootAxis)).map(|j| self.root_com_offset(j.child));
         let mb = self.pw.multibody_joints.get_multibody_mut(self.multibody).expect("multibody exists");
         let rot_of_root = joints.iter().find(|j| j.kind == JointKind::Free).map(|j| mb.link(j.link).expect("link").joint.joint_rot());
         let mut gv = mb.generalized_velocity_mut();
@@ -540,7 +608,21 @@ impl World {
                     gv[d + 4] = w.y;
                     gv[d + 5] = w.z;
                 }
-                _ => gv[d] = qvel[j.dof_address] as f32,
+                JointKind::RootAxis => {} // below, once the root's origin velocity and turn rate are known
+                _ => gv[d] = j.sign * qvel[j.dof_address] as f32,
+            }
+        }
+        // A root from a chain: the slides give its origin's velocity, the hinge its turn rate.
+        if let Some(d0) = joints.iter().find(|j| j.kind == JointKind::RootAxis).map(|j| j.rapier_dof - j.coord) {
+            let (mut lin, mut w) = (Vector::ZERO, Vector::ZERO);
+            for j in joints.iter().filter(|j| j.kind == JointKind::RootAxis) {
+                let rate = j.sign * qvel[j.dof_address] as f32;
+                if j.coord < 3 { lin[j.coord] = rate } else { w[j.coord - 3] = rate }
+            }
+            let lin = lin + w.cross(com_offset.expect("a root"));
+            for k in 0..3 {
+                gv[d0 + k] = lin[k];
+                gv[d0 + 3 + k] = w[k];
             }
         }
     }
@@ -607,6 +689,7 @@ impl World {
             let last = s + 1 == substeps;
             let before = if last { self.root_slide_momentum() } else { None };
             self.pw.step_with_events(&self.hooks, &());
+            self.hold_root_to_its_chain();
             if let Some(p) = before {
                 self.slide_limit_force = self.root_slide_limit_force(p, dt as f64, actuation[self.joints[0].dof_address]);
             }
@@ -616,6 +699,31 @@ impl World {
             return Err(Error::Diverged(format!("{}: non-finite state after a step", self.model.companion.model.name)));
         }
         Ok(())
+    }
+
+    /// For a free root that stands for a chain from the world: zero its velocity along the
+    /// coordinates the chain does not have (the planar roots' y, roll and yaw: nothing in those
+    /// models pushes out of the plane, so this only removes round-off), and follow the hinge's
+    /// unwrapped angle.
+    fn hold_root_to_its_chain(&mut self) {
+        let root: Vec<(usize, usize)> = self.joints.iter().filter(|j| j.kind == JointKind::RootAxis).map(|j| (j.rapier_dof - j.coord, j.coord)).collect();
+        let Some(&(d0, _)) = root.first() else { return };
+        let hinge = root.iter().map(|r| r.1).find(|c| *c >= 3);
+        let link = self.joints.iter().find(|j| j.kind == JointKind::RootAxis).expect("a root").link;
+        let mb = self.pw.multibody_joints.get_multibody_mut(self.multibody).expect("multibody exists");
+        {
+            let mut gv = mb.generalized_velocity_mut();
+            for k in (0..6).filter(|k| !root.iter().any(|r| r.1 == *k)) {
+                gv[d0 + k] = 0.0;
+            }
+        }
+        if let Some(c) = hinge {
+            let r = mb.link(link).expect("link exists").joint.joint_rot();
+            let along = [r.x, r.y, r.z][c - 3];
+            let wrapped = 2.0 * (along as f64).atan2(r.w as f64);
+            let turn = (wrapped - self.root_angle).rem_euclid(std::f64::consts::TAU);
+            self.root_angle += if turn > std::f64::consts::PI { turn - std::f64::consts::TAU } else { turn };
+        }
     }
 
     /// One control step: `frame_skip` physics steps with the current controls.
