@@ -18,6 +18,9 @@
 //!   MuJoCo's impedance (`solimp_limit`) is kept by holding back the actuator force that pushes into
 //!   an engaged limit by `1 − d` (`physics/limits.rs`), not by MuJoCo's constraint solve.
 //! - `cfrc_ext` comes from the last Rapier substep's contact impulses.
+//! - The planar roots (`rootx`, `rootz`, `rooty`) are one free Rapier root held to the plane, not
+//!   three joints: built joint by joint, Rapier gave their trees almost no floor friction
+//!   (`physics/joint_chains.rs`).
 //!
 //! # Limitations
 //! - InvertedDoublePendulum's slider limit force is recovered from the last substep's momentum
