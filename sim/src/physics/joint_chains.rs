@@ -1,5 +1,5 @@
-//! Chains of single-dof URDF joints through massless links (the converter's encoding of one
-//! MuJoCo body with several joints) that the world builds as one Rapier joint.
+//! Root chains: single-dof URDF joints from the world through massless links (the converter's
+//! encoding of a MuJoCo root body with several joints), which the world builds as a free root.
 //!
 //! The planar roots (`rootx`, `rootz`, `rooty`) are such a chain, and Rapier 0.36 mishandles it
 //! joint by joint: below a slide followed by a hinge, a link gets almost no floor friction (a
@@ -8,57 +8,38 @@
 //! fraction of their friction. A multibody with a free (dynamic) root has none of this, as the
 //! Ant shows. So a chain from the world makes its child the multibody's free root: the chain's
 //! coordinates are read off that root (`JointKind::RootAxis`), the others are held at zero after
-//! every substep, and the massless links are left out. A chain elsewhere in a tree would become
-//! one generic joint with the chain's free axes (none of the six models has one). Merged only
-//! where that is exact: axes along ± the parent frame's coordinate axes, all distinct, linear ones
-//! first and at most one angular (Rapier orders a joint's dofs so and has no two-angular-axis
-//! joint), no offset between the joints, and no limits, springs, damping, armature, friction
-//! loss or actuators on them. Test: `tests/dynamics_parity.rs::planar_bodies_feel_floor_friction`.
+//! every substep, and the massless links are left out. Only where that is exact: axes along ± the
+//! world's coordinate axes, all distinct, linear ones first and at most one angular (so the
+//! angle is one rotation about one axis), no offset between the joints, and no limits, springs,
+//! damping, armature, friction loss or actuators on them. Chains inside a tree (Humanoid's
+//! two- and three-hinge bodies) stay joint by joint.
+//! Test: `tests/dynamics_parity.rs::planar_bodies_feel_floor_friction`.
 
 use crate::model::Companion;
-use rapier3d::prelude::JointAxesMask;
 use std::collections::HashMap;
 
-/// One merged chain: its URDF joints from the root down.
+/// One root chain: its URDF joints from the world down.
 pub(crate) struct JointChain<'a> {
     pub joints: Vec<&'a urdf_rs::Joint>,
-    /// Per joint: the Rapier coordinate it becomes (0–2 linear, 3–5 angular) and the sign of its
-    /// URDF axis along that coordinate.
+    /// Per joint: the free root's coordinate it becomes (0–2 linear, 3–5 angular) and the sign of
+    /// its URDF axis along that coordinate.
     pub coords: Vec<(usize, f32)>,
 }
 
 impl JointChain<'_> {
-    /// The merged joint's locked axes: all but the chain's.
-    pub fn locked_axes(&self) -> JointAxesMask {
-        let free = self.coords.iter().fold(0u8, |bits, (c, _)| bits | 1 << c);
-        JointAxesMask::from_bits_truncate(!free & JointAxesMask::all().bits())
-    }
-
-    /// The index among the merged joint's dofs of Rapier coordinate `coord` (Rapier numbers a
-    /// joint's free coordinates in axis order).
-    pub fn dof_offset(&self, coord: usize) -> usize {
-        self.coords.iter().filter(|(c, _)| *c < coord).count()
-    }
-
-    /// Whether the chain hangs from the world: then its child becomes the multibody's free root
-    /// and the chain's coordinates are read off that root, the others held at zero.
-    pub fn from_world(&self) -> bool {
-        self.joints[0].parent.link == "world"
-    }
-
-    /// The link the merged joint moves.
+    /// The link that becomes the free root.
     pub fn child(&self) -> &str {
         &self.joints.last().expect("a chain has joints").child.link
     }
 
-    /// The links between the chain's joints, which the merged joint leaves out.
+    /// The links between the chain's joints, which the world leaves out.
     pub fn inner_links(&self) -> impl Iterator<Item = &str> {
         self.joints[..self.joints.len() - 1].iter().map(|j| j.child.link.as_str())
     }
 }
 
-/// The chains of `urdf` that are built as one joint each.
-pub(crate) fn mergeable_chains<'a>(urdf: &'a urdf_rs::Robot, companion: &Companion) -> Vec<JointChain<'a>> {
+/// The root chains of `urdf` that become free roots.
+pub(crate) fn root_chains<'a>(urdf: &'a urdf_rs::Robot, companion: &Companion) -> Vec<JointChain<'a>> {
     let links: HashMap<&str, &urdf_rs::Link> = urdf.links.iter().map(|l| (l.name.as_str(), l)).collect();
     let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
     for j in &urdf.joints {
@@ -77,15 +58,15 @@ pub(crate) fn mergeable_chains<'a>(urdf: &'a urdf_rs::Robot, companion: &Compani
             && info.is_some_and(|i| !i.limited && i.stiffness == 0.0 && i.damping == 0.0 && i.armature == 0.0 && i.frictionloss == 0.0)
     };
     let mut chains = Vec::new();
-    for head in &urdf.joints {
-        if is_inner(&head.parent.link) {
-            continue; // not the start of a chain
-        }
+    for head in urdf.joints.iter().filter(|j| j.parent.link == "world") {
         let mut joints = vec![head];
         while is_inner(&joints.last().expect("non-empty").child.link) {
             joints.push(children[joints.last().expect("non-empty").child.link.as_str()][0]);
         }
-        if joints.len() < 2 || !joints.iter().all(|j| plain(j)) || !joints[1..].iter().all(|j| j.origin.xyz.iter().chain(j.origin.rpy.iter()).all(|v| *v == 0.0)) {
+        // The axes are the world's only if no joint turns the frame; only the first may move it.
+        let unturned = joints.iter().all(|j| j.origin.rpy.iter().all(|v| *v == 0.0));
+        let unmoved = joints[1..].iter().all(|j| j.origin.xyz.iter().all(|v| *v == 0.0));
+        if joints.len() < 2 || !joints.iter().all(|j| plain(j)) || !unturned || !unmoved {
             continue;
         }
         if let Some(coords) = chain_coords(&joints) {
@@ -95,7 +76,7 @@ pub(crate) fn mergeable_chains<'a>(urdf: &'a urdf_rs::Robot, companion: &Compani
     chains
 }
 
-/// Each joint's Rapier coordinate and sign, if the chain is one Rapier joint exactly.
+/// Each joint's root coordinate and sign, if the chain is one free root exactly.
 fn chain_coords(joints: &[&urdf_rs::Joint]) -> Option<Vec<(usize, f32)>> {
     let mut coords: Vec<(usize, f32)> = Vec::new();
     for j in joints {

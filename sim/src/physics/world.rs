@@ -2,7 +2,7 @@
 //! actuation and contact filtering.
 
 use crate::error::{Error, Result};
-use super::joint_chains::{mergeable_chains, JointChain};
+use super::joint_chains::{root_chains, JointChain};
 use super::limits::{limit_softness, JointLimit};
 use crate::model::{GeomInfo, Model};
 use rapier3d::prelude::*;
@@ -55,7 +55,8 @@ pub(crate) struct JointMap {
     /// Index of the joint's first degree of freedom in Rapier's generalized velocity.
     pub rapier_dof: usize,
     /// The Rapier joint coordinate holding a slide's or hinge's position (0–2 linear, 3–5
-    /// angular), and the sign between it and MuJoCo's (−1 for an axis merged as its negative).
+    /// angular), and the sign between it and MuJoCo's (−1 for a root-chain axis along minus a
+    /// world axis).
     pub coord: usize,
     pub sign: f32,
     /// For a [`JointKind::RootAxis`] slide: the root link's position along `coord` at zero.
@@ -180,8 +181,8 @@ impl World {
             p
         }
 
-        // Chains built as one joint each, and the massless links they leave out.
-        let chains = mergeable_chains(urdf, c);
+        // Root chains, built as free roots, and the massless links they leave out.
+        let chains = root_chains(urdf, c);
         let left_out: HashSet<&str> = chains.iter().flat_map(|ch| ch.inner_links()).collect();
 
         // Rigid bodies and colliders: the world link is fixed and carries the floor.
@@ -264,17 +265,8 @@ impl World {
                 if matches!(j.joint_type, urdf_rs::JointType::Floating) {
                     return false; // a free root: the child is the multibody's dynamic root
                 }
-                if let Some(chain) = chains.iter().find(|ch| ch.joints.iter().any(|cj| cj.name == j.name)) {
-                    if chain.from_world() {
-                        return false; // the chain's child is the multibody's free root
-                    }
-                    if chain.joints[0].name == j.name {
-                        // Contacts stay on: the chain's parent is the world link, which carries the
-                        // floor, and MuJoCo's parent filter (`ContactFilter`) spares the world.
-                        let b = GenericJointBuilder::new(chain.locked_axes()).local_frame1(urdf_pose(&j.origin));
-                        pw.insert_multibody_joint(handle[&j.parent.link], handle[chain.child()], b.build());
-                    }
-                    return false;
+                if chains.iter().any(|ch| ch.joints.iter().any(|cj| cj.name == j.name)) {
+                    return false; // a root chain: its child is the multibody's free root
                 }
                 let axis = Vector::new(j.axis.xyz[0] as f32, j.axis.xyz[1] as f32, j.axis.xyz[2] as f32).normalize_or_zero();
                 let origin = urdf_pose(&j.origin);
@@ -335,17 +327,14 @@ impl World {
                 return Err(bad(format!("joint `{}` is in a second multibody", j.name)));
             }
             let mb = pw.multibody_joints.get_multibody(multibody).expect("multibody exists");
-            let kind = if chain.is_some_and(|ch| ch.from_world()) { JointKind::RootAxis } else { kind };
+            let kind = if chain.is_some() { JointKind::RootAxis } else { kind };
             let (coord, sign) = match (kind, chain) {
                 (_, Some(ch)) => ch.coords[ch.joints.iter().position(|cj| cj.name == j.name).expect("in the chain")],
                 (JointKind::Hinge, None) => (3, 1.0),
                 _ => (0, 1.0),
             };
-            let offset = match (kind, chain) {
-                (JointKind::RootAxis, _) => coord, // a free root's dofs are its six coordinates
-                (_, Some(ch)) => ch.dof_offset(coord),
-                _ => 0,
-            };
+            // A free root's dofs are its six coordinates.
+            let offset = if kind == JointKind::RootAxis { coord } else { 0 };
             let origin = match (kind, chain) {
                 (JointKind::RootAxis, Some(ch)) if coord < 3 => ch.joints[0].origin.xyz[coord] as f32,
                 _ => 0.0,
