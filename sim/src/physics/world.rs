@@ -82,6 +82,30 @@ pub(crate) enum JointKind {
     RootAxis,
 }
 
+/// A free root that stands for a root chain (`joint_chains.rs`), derived once from its joints.
+#[derive(Clone, Copy, Debug)]
+struct ChainRoot {
+    /// The root's first dof in Rapier's generalized velocity, and its link.
+    first_dof: usize,
+    link: usize,
+    /// The root's coordinates the chain has (0–2 linear, 3–5 angular).
+    free: [bool; 6],
+    /// The chain's hinge coordinate, if it has one.
+    hinge: Option<usize>,
+}
+
+impl ChainRoot {
+    fn of(joints: &[JointMap]) -> Option<Self> {
+        let axes: Vec<&JointMap> = joints.iter().filter(|j| j.kind == JointKind::RootAxis).collect();
+        let first = axes.first()?;
+        let mut free = [false; 6];
+        for j in &axes {
+            free[j.coord] = true;
+        }
+        Some(Self { first_dof: first.rapier_dof - first.coord, link: first.link, free, hinge: axes.iter().map(|j| j.coord).find(|c| *c >= 3) })
+    }
+}
+
 /// A MuJoCo body's place in the world.
 #[derive(Clone, Debug)]
 pub(crate) struct BodyMap {
@@ -127,6 +151,7 @@ pub struct World {
     /// The free root's turn about a [`JointKind::RootAxis`] hinge, unwrapped (a quaternion only
     /// knows it modulo 2π; MuJoCo's hinge angle is unbounded).
     root_angle: f64,
+    chain_root: Option<ChainRoot>,
 }
 
 fn v3(a: [f64; 3]) -> Vector {
@@ -404,7 +429,8 @@ impl World {
             .collect();
         let limits = c.joint.iter().filter_map(JointLimit::of).collect();
         let (nq, nv, nu) = (c.model.nq, c.model.nv, c.model.nu);
-        let mut world = Self { model, settings, pw, hooks: ContactFilter { excluded }, joints, bodies, multibody, ctrl: vec![0.0; nu], actuator_joint, limits, nq, nv, stepped: false, slide_limit_force: 0.0, root_angle: 0.0 };
+        let mut world = Self { model, settings, pw, hooks: ContactFilter { excluded }, joints, bodies, multibody, ctrl: vec![0.0; nu], actuator_joint, limits, nq, nv, stepped: false, slide_limit_force: 0.0, root_angle: 0.0, chain_root: None };
+        world.chain_root = ChainRoot::of(&world.joints);
         let qpos0: Vec<f64> = world.model.companion.joint.iter().flat_map(|j| j.qpos0.clone()).collect();
         world.write_state(&qpos0, &vec![0.0; nv]);
         Ok(world)
@@ -602,7 +628,7 @@ impl World {
             }
         }
         // A root from a chain: the slides give its origin's velocity, the hinge its turn rate.
-        if let Some(d0) = joints.iter().find(|j| j.kind == JointKind::RootAxis).map(|j| j.rapier_dof - j.coord) {
+        if let Some(d0) = self.chain_root.map(|r| r.first_dof) {
             let (mut lin, mut w) = (Vector::ZERO, Vector::ZERO);
             for j in joints.iter().filter(|j| j.kind == JointKind::RootAxis) {
                 let rate = j.sign * qvel[j.dof_address] as f32;
@@ -695,19 +721,16 @@ impl World {
     /// models pushes out of the plane, so this only removes round-off), and follow the hinge's
     /// unwrapped angle.
     fn hold_root_to_its_chain(&mut self) {
-        let root: Vec<(usize, usize)> = self.joints.iter().filter(|j| j.kind == JointKind::RootAxis).map(|j| (j.rapier_dof - j.coord, j.coord)).collect();
-        let Some(&(d0, _)) = root.first() else { return };
-        let hinge = root.iter().map(|r| r.1).find(|c| *c >= 3);
-        let link = self.joints.iter().find(|j| j.kind == JointKind::RootAxis).expect("a root").link;
+        let Some(root) = self.chain_root else { return };
         let mb = self.pw.multibody_joints.get_multibody_mut(self.multibody).expect("multibody exists");
         {
             let mut gv = mb.generalized_velocity_mut();
-            for k in (0..6).filter(|k| !root.iter().any(|r| r.1 == *k)) {
-                gv[d0 + k] = 0.0;
+            for k in (0..6).filter(|k| !root.free[*k]) {
+                gv[root.first_dof + k] = 0.0;
             }
         }
-        if let Some(c) = hinge {
-            let r = mb.link(link).expect("link exists").joint.joint_rot();
+        if let Some(c) = root.hinge {
+            let r = mb.link(root.link).expect("link exists").joint.joint_rot();
             let along = [r.x, r.y, r.z][c - 3];
             let wrapped = 2.0 * (along as f64).atan2(r.w as f64);
             let turn = (wrapped - self.root_angle).rem_euclid(std::f64::consts::TAU);
