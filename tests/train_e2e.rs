@@ -1,7 +1,7 @@
 //! End-to-end tests of `d2pc train` and `d2pc eval`: a run killed with SIGKILL and resumed from its
 //! last checkpoint reproduces the uninterrupted run's numbers exactly; an existing run folder is
-//! refused; unknown tasks, algorithms and settings are named; a corrupt checkpoint is a clear error
-//! and is left as it was.
+//! refused; unknown tasks, algorithms and settings are named; a corrupt or mismatched checkpoint is
+//! a clear error and is left as it was; Ctrl-C checkpoints and exits cleanly, and the run resumes.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -115,6 +115,86 @@ fn corrupt_checkpoint_is_a_clear_error_and_is_kept() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("agent"), "{err}");
     assert_eq!(std::fs::read(&agent).unwrap(), b"garbage");
+}
+
+/// Every file of the run folder with its bytes.
+fn snapshot(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut files = Vec::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() { todo.push(p) } else { files.push((p.clone(), std::fs::read(&p).unwrap())) }
+        }
+    }
+    files.sort();
+    files
+}
+
+#[test]
+fn mismatched_checkpoint_is_a_clear_error_and_is_kept() {
+    let dir = tmp("mismatch");
+    assert!(d2pc().args(train_args(&dir, "500")).output().unwrap().status.success());
+    // The run's settings no longer describe the networks in its checkpoint.
+    let cfg = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    assert!(cfg.contains("hidden = [32, 32]"), "{cfg}");
+    std::fs::write(dir.join("config.toml"), cfg.replace("hidden = [32, 32]", "hidden = [16, 16]")).unwrap();
+    let before = snapshot(&dir);
+    let out = d2pc().args(["train", "--resume", dir.to_str().unwrap()]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(err.contains("agent.safetensors") && err.contains("expected shape [16"), "{err}");
+    assert!(snapshot(&dir) == before, "a failed resume changed the run folder");
+}
+
+/// Sends SIGINT (what Ctrl-C sends) to a child process.
+fn interrupt(child: &std::process::Child) {
+    let status = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+}
+
+/// Waits until the run's progress.csv has an evaluation row past `step`.
+fn wait_for_row_after(dir: &Path, step: u64) {
+    let start = Instant::now();
+    loop {
+        let text = std::fs::read_to_string(dir.join("progress.csv")).unwrap_or_default();
+        if text.lines().skip(1).filter_map(|l| l.split(',').next()?.parse::<u64>().ok()).any(|s| s > step) {
+            return;
+        }
+        assert!(start.elapsed() < Duration::from_secs(120), "no evaluation after step {step}");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// Interrupts the running child with SIGINT; returns the step of the checkpoint it says it wrote.
+fn interrupt_and_checkpoint_step(child: std::process::Child, dir: &Path) -> u64 {
+    interrupt(&child);
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "Ctrl-C is a clean exit: {err}");
+    let said: u64 = err.split("interrupted: checkpoint written at step ").nth(1).expect("the interruption is reported").trim().parse().unwrap();
+    let state: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("checkpoints/state.json")).unwrap()).unwrap();
+    assert_eq!(state["step"], said);
+    said
+}
+
+#[test]
+fn ctrl_c_writes_a_checkpoint_and_the_run_resumes_from_it() {
+    let dir = tmp("sigint");
+    let total = 1_000_000;
+    let child = d2pc().args(train_args(&dir, &total.to_string())).stderr(Stdio::piped()).spawn().unwrap();
+    wait_for_row_after(&dir, 250);
+    let first = interrupt_and_checkpoint_step(child, &dir);
+    assert!(first > 250 && first < total);
+
+    let child = d2pc().args(["train", "--resume", dir.to_str().unwrap()]).stderr(Stdio::piped()).spawn().unwrap();
+    wait_for_row_after(&dir, first);
+    let second = interrupt_and_checkpoint_step(child, &dir);
+    assert!(second > first && second < total, "{first} then {second}");
+    // The resumed run kept the rows before its checkpoint and went on from there.
+    let steps: Vec<u64> = std::fs::read_to_string(dir.join("progress.csv")).unwrap().lines().skip(1).map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
+    assert!(steps.windows(2).all(|w| w[0] < w[1]), "{steps:?}");
+    assert!(steps.iter().any(|&s| s > first), "{steps:?}");
 }
 
 #[test]
