@@ -1,9 +1,10 @@
 //! The training loop (ALGORITHMS.md "Protocol", TD3's): warm-up with uniform random actions, one
 //! update per environment step after it, periodic deterministic evaluation on a separately seeded
-//! environment, checkpoints that make a resumed run repeat the uninterrupted one exactly.
+//! environment, checkpoints that make a resumed run repeat the uninterrupted one exactly (a
+//! Ctrl-C checkpoint included: the episode in progress is rebuilt from the replay buffer).
 
 use crate::run_config::RunConfig;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, ensure, Context, Result};
 use learn::algos::{load_agent, save_agent, Agent};
 use learn::replay_buffer::{Batch, ReplayBuffer};
 use learn::rng::{substream, SeededRng};
@@ -34,6 +35,20 @@ struct LoopState {
     buffer_saved: bool,
     wall_s: f64,
     last_return: f64,
+    /// Set by a Ctrl-C checkpoint, which does not end the episode: how to rebuild it.
+    #[serde(default)]
+    mid_episode: Option<EpisodeOrigin>,
+}
+
+/// Where the environment's current episode came from: the seeded reset at `boundary_step` (the
+/// start or the last regular checkpoint), `resets` unseeded resets after it, and the steps since
+/// `episode_start` (steps done when the episode began). With the buffer's actions of those
+/// steps this rebuilds the episode exactly: a reset rebuilds the world from its state alone.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+struct EpisodeOrigin {
+    boundary_step: u64,
+    resets: u64,
+    episode_start: u64,
 }
 
 /// A training run in its folder.
@@ -51,6 +66,9 @@ pub struct Trainer {
     last_return: f64,
     low: Vec<f64>,
     high: Vec<f64>,
+    origin: EpisodeOrigin,
+    /// The rebuilt episode (observation, return so far) a resumed run continues.
+    resumed_episode: Option<(Vec<f64>, f64)>,
 }
 
 /// Scales an action in [−1, 1]^M to the task's control range.
@@ -72,7 +90,7 @@ impl Trainer {
         let agent = cfg.agent.build(od, ad, &mut rng)?;
         let buffer = ReplayBuffer::new(od, ad, cfg.buffer_capacity)?;
         let (low, high) = (env.action_low(), env.action_high());
-        Ok(Self { cfg, dir: dir.to_path_buf(), env, eval_env, agent, buffer, rng, step: 0, episodes: 0, wall_offset: 0.0, last_return: f64::NAN, low, high })
+        Ok(Self { cfg, dir: dir.to_path_buf(), env, eval_env, agent, buffer, rng, step: 0, episodes: 0, wall_offset: 0.0, last_return: f64::NAN, low, high, origin: EpisodeOrigin::default(), resumed_episode: None })
     }
 
     /// Continues the run in `dir` from its last checkpoint.
@@ -95,6 +113,14 @@ impl Trainer {
         t.episodes = state.episodes;
         t.wall_offset = state.wall_s;
         t.last_return = state.last_return;
+        match state.mid_episode {
+            Some(origin) if state.buffer_saved => {
+                let episode = t.replay_episode(origin).context("cannot rebuild the episode in progress at the interruption")?;
+                t.resumed_episode = Some(episode);
+            }
+            Some(_) => eprintln!("note: without a saved replay buffer the episode in progress at the interruption cannot be rebuilt; a new one starts"),
+            None => {}
+        }
         truncate_progress(&dir.join("progress.csv"), t.step)?;
         Ok(t)
     }
@@ -107,6 +133,42 @@ impl Trainer {
     /// The environment seed of the episode starting at `step` after a checkpoint boundary (or the start).
     fn boundary_seed(&self, step: u64) -> u64 {
         self.cfg.seed ^ step.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+    }
+
+    /// Starts an episode from the seeded reset of a boundary (the start or a regular checkpoint).
+    fn reset_at_boundary(&mut self) -> Result<Vec<f64>> {
+        self.origin = EpisodeOrigin { boundary_step: self.step, resets: 0, episode_start: self.step };
+        Ok(self.env.reset(Some(self.boundary_seed(self.step)))?.0)
+    }
+
+    /// Rebuilds the episode that was in progress at a Ctrl-C checkpoint: replays the resets since
+    /// its boundary, then its steps with the actions stored in the buffer, checking each replayed
+    /// transition against the stored one. Returns the observation and the return so far.
+    fn replay_episode(&mut self, origin: EpisodeOrigin) -> Result<(Vec<f64>, f64)> {
+        ensure!(
+            origin.boundary_step <= origin.episode_start && origin.episode_start <= self.step,
+            "the checkpoint's episode origin {origin:?} does not fit its step {}",
+            self.step
+        );
+        let mut obs = self.env.reset(Some(self.boundary_seed(origin.boundary_step)))?.0;
+        for _ in 0..origin.resets {
+            obs = self.env.reset(None)?.0;
+        }
+        let n = (self.step - origin.episode_start) as usize;
+        ensure!(n <= self.buffer.len(), "the episode has {n} steps but the buffer holds {} transitions", self.buffer.len());
+        let (capacity, next) = (self.buffer.capacity(), self.buffer.write_position());
+        let mut episode_return = 0.0;
+        for k in 0..n {
+            let (_, action, reward, next_obs, _) = self.buffer.get((next + capacity - n + k) % capacity);
+            let s = self.env.step(&to_env_action(action, &self.low, &self.high))?;
+            let step = origin.episode_start + k as u64;
+            ensure!(to_f32(&s.obs) == next_obs && s.reward as f32 == reward, "step {step}: the replayed transition differs from the stored one");
+            ensure!(!(s.terminated || s.truncated), "step {step}: the replayed episode ended before the checkpoint");
+            episode_return += s.reward;
+            obs = s.obs;
+        }
+        self.origin = origin;
+        Ok((obs, episode_return))
     }
 
     /// Evaluates the policy over `episodes` episodes (deterministic, or sampled when `explore`);
@@ -132,7 +194,8 @@ impl Trainer {
         Ok(returns)
     }
 
-    fn checkpoint(&self, wall_s: f64) -> Result<()> {
+    /// Writes a checkpoint; `mid_episode` when the episode goes on after it (Ctrl-C).
+    fn checkpoint(&self, wall_s: f64, mid_episode: bool) -> Result<()> {
         let ck = self.dir.join("checkpoints");
         std::fs::create_dir_all(&ck)?;
         save_agent(self.agent.as_ref(), &ck.join("agent.safetensors"))?;
@@ -148,6 +211,7 @@ impl Trainer {
             buffer_saved: self.cfg.buffer_checkpoint,
             wall_s,
             last_return: self.last_return,
+            mid_episode: mid_episode.then_some(self.origin),
         };
         self.write_policy(&ck)?;
         // The state file goes last: a checkpoint without it is incomplete and is not resumed from.
@@ -218,8 +282,10 @@ impl Trainer {
         }
         let start = Instant::now();
         let mut batch = Batch::default();
-        let (mut obs, _) = self.env.reset(Some(self.boundary_seed(self.step)))?;
-        let mut episode_return = 0.0;
+        let (mut obs, mut episode_return) = match self.resumed_episode.take() {
+            Some(episode) => episode,
+            None => (self.reset_at_boundary()?, 0.0),
+        };
         let (mut updates, mut update_time, mut last_metrics) = (0u64, 0.0f64, Vec::new());
         let batch_size = self.cfg.agent.common().batch_size;
         let act_dim = self.env.action_dim();
@@ -240,6 +306,8 @@ impl Trainer {
                 self.last_return = episode_return;
                 episode_return = 0.0;
                 obs = self.env.reset(None)?.0;
+                self.origin.resets += 1;
+                self.origin.episode_start = self.step + 1;
             }
             if self.step >= self.cfg.warmup_steps {
                 let t0 = Instant::now();
@@ -276,12 +344,14 @@ impl Trainer {
                     self.last_return,
                 ));
             }
-            if self.step % self.cfg.checkpoint_every == 0 || self.step == self.cfg.steps || stop {
-                self.checkpoint(wall)?;
-                // A checkpoint ends the episode (as a truncation) so that a resumed run starts
-                // exactly where the uninterrupted one goes on.
-                obs = self.env.reset(Some(self.boundary_seed(self.step)))?.0;
+            if self.step % self.cfg.checkpoint_every == 0 || self.step == self.cfg.steps {
+                self.checkpoint(wall, false)?;
+                // A regular checkpoint ends the episode (as a truncation): a run resumed from it
+                // starts from the same seeded reset as the uninterrupted one.
+                obs = self.reset_at_boundary()?;
                 episode_return = 0.0;
+            } else if stop {
+                self.checkpoint(wall, true)?;
             }
             if self.step % 100 == 0 {
                 tick(self.step, self.cfg.steps, last_eval);

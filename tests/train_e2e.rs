@@ -1,7 +1,8 @@
 //! End-to-end tests of `d2pc train` and `d2pc eval`: a run killed with SIGKILL and resumed from its
 //! last checkpoint reproduces the uninterrupted run's numbers exactly; an existing run folder is
 //! refused; unknown tasks, algorithms and settings are named; a corrupt or mismatched checkpoint is
-//! a clear error and is left as it was; Ctrl-C checkpoints and exits cleanly, and the run resumes.
+//! a clear error and is left as it was; Ctrl-C checkpoints and exits cleanly, and the run resumed
+//! from that checkpoint (taken mid-episode) also matches the uninterrupted one.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -172,29 +173,34 @@ fn interrupt_and_checkpoint_step(child: std::process::Child, dir: &Path) -> u64 
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "Ctrl-C is a clean exit: {err}");
-    let said: u64 = err.split("interrupted: checkpoint written at step ").nth(1).expect("the interruption is reported").trim().parse().unwrap();
+    let said: u64 = err.split("interrupted: checkpoint written at step ").nth(1).and_then(|r| r.split_whitespace().next()).expect("the interruption is reported").parse().unwrap();
     let state: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("checkpoints/state.json")).unwrap()).unwrap();
     assert_eq!(state["step"], said);
+    // Off the regular checkpoints the episode goes on, and the checkpoint says how to rebuild it.
+    assert_eq!(state["mid_episode"].is_null(), said % 500 == 0, "{state}");
     said
 }
 
 #[test]
-fn ctrl_c_writes_a_checkpoint_and_the_run_resumes_from_it() {
+fn ctrl_c_checkpoints_mid_episode_and_the_resumed_run_matches_the_uninterrupted_one() {
+    let steps = "6000";
+    let whole = tmp("sigint-whole");
+    let out = d2pc().args(train_args(&whole, steps)).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+
+    // Interrupted twice (the second time after resuming), then resumed to the end.
     let dir = tmp("sigint");
-    let total = 1_000_000;
-    let child = d2pc().args(train_args(&dir, &total.to_string())).stderr(Stdio::piped()).spawn().unwrap();
+    let child = d2pc().args(train_args(&dir, steps)).stderr(Stdio::piped()).spawn().unwrap();
     wait_for_row_after(&dir, 250);
     let first = interrupt_and_checkpoint_step(child, &dir);
-    assert!(first > 250 && first < total);
-
     let child = d2pc().args(["train", "--resume", dir.to_str().unwrap()]).stderr(Stdio::piped()).spawn().unwrap();
     wait_for_row_after(&dir, first);
     let second = interrupt_and_checkpoint_step(child, &dir);
-    assert!(second > first && second < total, "{first} then {second}");
-    // The resumed run kept the rows before its checkpoint and went on from there.
-    let steps: Vec<u64> = std::fs::read_to_string(dir.join("progress.csv")).unwrap().lines().skip(1).map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
-    assert!(steps.windows(2).all(|w| w[0] < w[1]), "{steps:?}");
-    assert!(steps.iter().any(|&s| s > first), "{steps:?}");
+    assert!(250 < first && first < second && second < 6000, "{first} then {second}");
+    let out = d2pc().args(["train", "--resume", dir.to_str().unwrap()]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(deterministic_rows(&dir), deterministic_rows(&whole));
+    assert_eq!(deterministic_rows(&whole).len(), 24);
 }
 
 #[test]

@@ -42,7 +42,7 @@ pub struct TrainArgs {
     /// Episodes per evaluation.
     #[arg(long, default_value_t = 10)]
     pub eval_episodes: usize,
-    /// Steps between checkpoints (a checkpoint also ends the current episode).
+    /// Steps between checkpoints (a regular checkpoint also ends the current episode; Ctrl-C's does not).
     #[arg(long, default_value_t = 50_000)]
     pub checkpoint_every: u64,
     /// Do not save the replay buffer in checkpoints.
