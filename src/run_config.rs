@@ -21,7 +21,7 @@ pub struct RunConfig {
     pub eval_every: u64,
     /// Episodes per evaluation, deterministic policy, separately seeded environment (default: 10).
     pub eval_episodes: usize,
-    /// Steps between checkpoints; a checkpoint also ends the current episode (default: 50 000).
+    /// Steps between checkpoints; a regular checkpoint also ends the current episode, a Ctrl-C one does not (default: 50 000).
     pub checkpoint_every: u64,
     /// Replay capacity (default: 1 000 000).
     pub buffer_capacity: usize,

@@ -204,6 +204,42 @@ fn ctrl_c_checkpoints_mid_episode_and_the_resumed_run_matches_the_uninterrupted_
 }
 
 #[test]
+fn settings_come_from_the_protocol_then_the_config_file_then_the_options_then_set() {
+    let first = tmp("config-source");
+    let mut args = train_args(&first, "300");
+    args.extend(["--seed", "7", "--set", "tau=0.01"].map(String::from));
+    assert!(d2pc().args(&args).output().unwrap().status.success());
+    let file = first.join("config.toml");
+
+    let second = tmp("config-use");
+    let out = d2pc()
+        .args(["train", "--config", file.to_str().unwrap(), "--steps", "200", "--set", "batch_size=16", "--run-dir", second.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let cfg: toml::Value = toml::from_str(&std::fs::read_to_string(second.join("config.toml")).unwrap()).unwrap();
+    assert_eq!(cfg["env"].as_str(), Some("inverted_double_pendulum"), "the file's task");
+    assert_eq!(cfg["seed"].as_integer(), Some(7), "the file's seed, not --seed's default");
+    assert_eq!(cfg["steps"].as_integer(), Some(200), "--steps over the file");
+    assert_eq!(cfg["warmup_steps"].as_integer(), Some(300), "the file's warm-up, not the protocol's");
+    assert_eq!(cfg["agent"]["common"]["tau"].as_float(), Some(0.01), "the file's --set");
+    assert_eq!(cfg["agent"]["common"]["batch_size"].as_integer(), Some(16), "--set over the file");
+
+    // A task or algorithm that contradicts the file is an error, not silently replaced.
+    let third = tmp("config-contradiction");
+    for (flag, value) in [("--env", "hopper"), ("--algo", "sac")] {
+        let out = d2pc().args(["train", "--config", file.to_str().unwrap(), flag, value, "--run-dir", third.to_str().unwrap()]).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains("contradicts") && err.contains(value), "{err}");
+        assert!(!third.exists(), "nothing is written for a refused run");
+    }
+    // Resuming takes the run's own settings: options that would change them are refused.
+    let out = d2pc().args(["train", "--resume", first.to_str().unwrap(), "--steps", "1000"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("--steps"), "{err}");
+}
+
+#[test]
 fn sweep_runs_the_grid_and_plot_draws_it() {
     let out = tmp("sweep");
     let status = d2pc()

@@ -2,58 +2,92 @@
 
 use crate::run_config::RunConfig;
 use crate::trainer::{check_fresh_dir, Trainer, STOP};
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::Args;
 use std::path::PathBuf;
 
-/// Options of `d2pc train`.
+/// Options of `d2pc train`. Settings are taken in this order, each overriding the one before:
+/// the paper's protocol, the `--config` file, the options given here, `--set`.
 #[derive(Args)]
 pub struct TrainArgs {
-    /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum (or a Gymnasium id; `Hopper-v4` etc. give v4's semantics).
-    #[arg(long, required_unless_present = "resume")]
+    /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum (or a Gymnasium id; `Hopper-v4` etc. give v4's semantics). Required unless --config names it.
+    #[arg(long, required_unless_present_any = ["resume", "config"])]
     pub env: Option<String>,
-    /// Algorithm: sd2pc, d3pc, qpc, d3pc_ca, td3_dq, sac, td3, ddpg.
-    #[arg(long, required_unless_present = "resume")]
+    /// Algorithm: sd2pc, d3pc, qpc, d3pc_ca, td3_dq, sac, td3, ddpg. Required unless --config names it.
+    #[arg(long, required_unless_present_any = ["resume", "config"])]
     pub algo: Option<String>,
-    /// Environment steps.
-    #[arg(long, default_value_t = 1_000_000)]
-    pub steps: u64,
-    /// Run seed.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    /// Environment steps [default: 1000000, or the --config file's].
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Run seed [default: 0, or the --config file's].
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// Folder under which the run's folder `<env>-<algo>-seed<k>-<timestamp>` is made.
     #[arg(long, default_value = "runs")]
     pub out: PathBuf,
     /// The run's folder exactly (instead of a generated name under --out).
     #[arg(long)]
     pub run_dir: Option<PathBuf>,
-    /// A TOML file of settings (as a run's config.toml), applied before --set.
+    /// A TOML file of settings (as a run's config.toml): every setting of the run, before the options given here and --set.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Settings `key=value` (for example agent.policy_lr=3e-4, batch_size=128); repeatable.
+    /// Settings `key=value` (for example agent.policy_lr=3e-4, batch_size=128); repeatable; applied last.
     #[arg(long = "set")]
     pub set: Vec<String>,
-    /// Steps of uniform random actions before learning starts.
-    #[arg(long, default_value_t = 25_000)]
-    pub warmup_steps: u64,
-    /// Steps between evaluations.
-    #[arg(long, default_value_t = 5_000)]
-    pub eval_every: u64,
-    /// Episodes per evaluation.
-    #[arg(long, default_value_t = 10)]
-    pub eval_episodes: usize,
-    /// Steps between checkpoints (a regular checkpoint also ends the current episode; Ctrl-C's does not).
-    #[arg(long, default_value_t = 50_000)]
-    pub checkpoint_every: u64,
+    /// Steps of uniform random actions before learning starts [default: 25000, or the --config file's].
+    #[arg(long)]
+    pub warmup_steps: Option<u64>,
+    /// Steps between evaluations [default: 5000, or the --config file's].
+    #[arg(long)]
+    pub eval_every: Option<u64>,
+    /// Episodes per evaluation [default: 10, or the --config file's].
+    #[arg(long)]
+    pub eval_episodes: Option<usize>,
+    /// Steps between checkpoints; a regular checkpoint also ends the current episode, Ctrl-C's does not [default: 50000, or the --config file's].
+    #[arg(long)]
+    pub checkpoint_every: Option<u64>,
     /// Do not save the replay buffer in checkpoints.
     #[arg(long)]
     pub no_buffer_checkpoint: bool,
-    /// Continue the run in this folder from its last checkpoint.
-    #[arg(long)]
+    /// Continue the run in this folder from its last checkpoint, with the settings in its config.toml.
+    #[arg(long, conflicts_with_all = ["env", "algo", "steps", "seed", "out", "run_dir", "config", "set", "warmup_steps", "eval_every", "eval_episodes", "checkpoint_every", "no_buffer_checkpoint", "force"])]
     pub resume: Option<PathBuf>,
     /// Overwrite an existing run folder.
     #[arg(long)]
     pub force: bool,
+}
+
+impl TrainArgs {
+    /// The run's settings: the protocol, then the --config file, then the options, then --set.
+    fn run_config(&self) -> Result<RunConfig> {
+        let mut cfg = match &self.config {
+            Some(path) => {
+                let file = RunConfig::load(path)?;
+                if let Some(env) = &self.env {
+                    let name = sim::TaskSpec::parse(env)?.name();
+                    if name != file.env {
+                        bail!("--env {env} contradicts {}, which sets env = \"{}\"", path.display(), file.env);
+                    }
+                }
+                if let Some(algo) = &self.algo {
+                    let id = learn::algos::AlgoId::parse(algo)?;
+                    if id != file.agent.algo() {
+                        bail!("--algo {algo} contradicts {}, whose agent is {}", path.display(), file.agent.algo().name());
+                    }
+                }
+                file
+            }
+            None => RunConfig::protocol(self.env.as_deref().expect("clap"), self.algo.as_deref().expect("clap"), 0)?,
+        };
+        cfg.seed = self.seed.unwrap_or(cfg.seed);
+        cfg.steps = self.steps.unwrap_or(cfg.steps);
+        cfg.warmup_steps = self.warmup_steps.unwrap_or(cfg.warmup_steps);
+        cfg.eval_every = self.eval_every.unwrap_or(cfg.eval_every);
+        cfg.eval_episodes = self.eval_episodes.unwrap_or(cfg.eval_episodes);
+        cfg.checkpoint_every = self.checkpoint_every.unwrap_or(cfg.checkpoint_every);
+        cfg.buffer_checkpoint &= !self.no_buffer_checkpoint;
+        cfg.with_settings(&self.set)
+    }
 }
 
 /// Runs `d2pc train`.
@@ -62,19 +96,7 @@ pub fn run(args: TrainArgs) -> Result<()> {
     let mut trainer = if let Some(dir) = &args.resume {
         Trainer::resume(dir)?
     } else {
-        let (env, algo) = (args.env.as_deref().expect("clap"), args.algo.as_deref().expect("clap"));
-        let mut cfg = RunConfig::protocol(env, algo, args.seed)?;
-        cfg.steps = args.steps;
-        cfg.warmup_steps = args.warmup_steps;
-        cfg.eval_every = args.eval_every;
-        cfg.eval_episodes = args.eval_episodes;
-        cfg.checkpoint_every = args.checkpoint_every;
-        cfg.buffer_checkpoint = !args.no_buffer_checkpoint;
-        if let Some(path) = &args.config {
-            let file = RunConfig::load(path)?;
-            cfg = RunConfig { seed: cfg.seed, ..file };
-        }
-        let cfg = cfg.with_settings(&args.set)?;
+        let cfg = args.run_config()?;
         let dir = args.run_dir.clone().unwrap_or_else(|| {
             let stamp = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
             args.out.join(format!("{}-{}-seed{}-{stamp}", cfg.env, cfg.agent.algo().name(), cfg.seed))
