@@ -93,26 +93,23 @@ impl Trainer {
         Ok(Self { cfg, dir: dir.to_path_buf(), env, eval_env, agent, buffer, rng, step: 0, episodes: 0, wall_offset: 0.0, last_return: f64::NAN, low, high, origin: EpisodeOrigin::default(), resumed_episode: None })
     }
 
-    /// Continues the run in `dir` from its last checkpoint.
+    /// The run in `dir` with the agent and counters of its last checkpoint, read only: nothing in
+    /// the folder changes, and the replay buffer is not loaded (what `d2pc eval` needs).
+    pub fn at_checkpoint(dir: &Path) -> Result<Self> {
+        Ok(Self::restore_agent(dir)?.0)
+    }
+
+    /// Continues the run in `dir` from its last checkpoint: the agent, the replay buffer, the
+    /// counters and the episode in progress; `progress.csv` loses any rows past the checkpoint.
     pub fn resume(dir: &Path) -> Result<Self> {
-        let cfg = RunConfig::load(&dir.join("config.toml"))?;
-        let mut t = Self::new(cfg, dir)?;
+        let (mut t, state) = Self::restore_agent(dir)?;
         let ck = dir.join("checkpoints");
-        let state_path = ck.join("state.json");
-        let text = std::fs::read_to_string(&state_path).with_context(|| format!("{}: no checkpoint to resume from", state_path.display()))?;
-        let state: LoopState = serde_json::from_str(&text).with_context(|| format!("{}: corrupt checkpoint state", state_path.display()))?;
-        load_agent(t.agent.as_mut(), &ck.join("agent.safetensors")).context("cannot restore the agent")?;
         if state.buffer_saved {
             let mut targets = t.buffer.prepare_restore(state.buffer_len, state.buffer_next)?;
             load_tensors(&ck.join("buffer.safetensors"), &mut targets).context("cannot restore the replay buffer")?;
         } else if state.step > t.cfg.warmup_steps {
             eprintln!("note: the checkpoint has no replay buffer (--no-buffer-checkpoint); training resumes with an empty one");
         }
-        t.rng = state.rng;
-        t.step = state.step;
-        t.episodes = state.episodes;
-        t.wall_offset = state.wall_s;
-        t.last_return = state.last_return;
         match state.mid_episode {
             Some(origin) if state.buffer_saved => {
                 let episode = t.replay_episode(origin).context("cannot rebuild the episode in progress at the interruption")?;
@@ -123,6 +120,23 @@ impl Trainer {
         }
         truncate_progress(&dir.join("progress.csv"), t.step)?;
         Ok(t)
+    }
+
+    /// The run's settings, agent and counters from its last checkpoint, and the checkpoint's state.
+    fn restore_agent(dir: &Path) -> Result<(Self, LoopState)> {
+        let cfg = RunConfig::load(&dir.join("config.toml"))?;
+        let mut t = Self::new(cfg, dir)?;
+        let ck = dir.join("checkpoints");
+        let state_path = ck.join("state.json");
+        let text = std::fs::read_to_string(&state_path).with_context(|| format!("{}: no checkpoint to resume from", state_path.display()))?;
+        let state: LoopState = serde_json::from_str(&text).with_context(|| format!("{}: corrupt checkpoint state", state_path.display()))?;
+        load_agent(t.agent.as_mut(), &ck.join("agent.safetensors")).context("cannot restore the agent")?;
+        t.rng = state.rng.clone();
+        t.step = state.step;
+        t.episodes = state.episodes;
+        t.wall_offset = state.wall_s;
+        t.last_return = state.last_return;
+        Ok((t, state))
     }
 
     /// The run's folder.

@@ -67,11 +67,21 @@ fn killed_and_resumed_run_matches_the_uninterrupted_one() {
     assert_eq!(deterministic_rows(&killed), deterministic_rows(&whole));
     assert_eq!(deterministic_rows(&whole).len(), 12);
 
-    // eval reads the final checkpoint.
-    let out = d2pc().args(["eval", whole.to_str().unwrap(), "--episodes", "2"]).output().unwrap();
-    assert!(out.status.success());
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // eval reads the last checkpoint, named by the run folder or its checkpoints folder, and
+    // writes nothing: a row past the checkpoint (as a run still training has) stays.
+    let mut progress = std::fs::read_to_string(whole.join("progress.csv")).unwrap();
+    progress.push_str("3250,0,0,0,0,0,,0,\n");
+    std::fs::write(whole.join("progress.csv"), &progress).unwrap();
+    let before = snapshot(&whole);
+    let eval = |path: &Path| {
+        let out = d2pc().args(["eval", path.to_str().unwrap(), "--episodes", "2"]).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let v = eval(&whole);
     assert_eq!(v["returns"].as_array().unwrap().len(), 2);
+    assert_eq!(eval(&whole.join("checkpoints")), v);
+    assert!(snapshot(&whole) == before, "eval changed the run folder");
 }
 
 #[test]

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 /// Options of `d2pc eval`.
 #[derive(Args)]
 pub struct EvalArgs {
-    /// A run folder.
+    /// A run folder, or its `checkpoints` folder.
     pub run: PathBuf,
     /// Episodes to evaluate.
     #[arg(long, default_value_t = 10)]
@@ -16,8 +16,14 @@ pub struct EvalArgs {
 }
 
 /// Runs `d2pc eval`: prints one JSON line with the mean, the standard deviation and each return.
+/// Reads the run and writes nothing, so it can score a run that is still training.
 pub fn run(args: EvalArgs) -> Result<()> {
-    let mut trainer = Trainer::resume(&args.run)?;
+    let is_checkpoint = !args.run.join("config.toml").exists() && args.run.join("state.json").exists();
+    let run = match args.run.parent() {
+        Some(parent) if is_checkpoint => parent,
+        _ => args.run.as_path(),
+    };
+    let mut trainer = Trainer::at_checkpoint(run)?;
     let returns = trainer.evaluate(args.episodes, false)?;
     let mean = returns.iter().sum::<f64>() / returns.len() as f64;
     let std = (returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / returns.len() as f64).sqrt();
