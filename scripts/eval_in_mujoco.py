@@ -3,7 +3,9 @@
 
 Reads `<run dir>/checkpoints/policy.json` and `policy.safetensors` (parsed with numpy alone: an
 8-byte little-endian header length, a JSON header, then the raw little-endian f32 data), runs the
-deterministic policy in `gymnasium.make(<gym_id>)` and prints the returns as one JSON line.
+deterministic policy in `gymnasium.make(<gym_id>)` and prints one JSON line: the returns, and per
+episode its length, its mean `x_velocity` and the first three coordinates of its last `qpos` (for
+the planar tasks the torso's x, height and pitch: which healthy bound ended it).
 
 Usage: python scripts/eval_in_mujoco.py <run dir> [--episodes 10] [--seed 0]
 Versions pinned in scripts/requirements.txt.
@@ -83,17 +85,26 @@ def main():
     act = make_policy(policy, load_safetensors(os.path.join(ck, policy["weights"])))
     low, high = np.array(policy["action_low"]), np.array(policy["action_high"])
     env = gymnasium.make(policy["gym_id"])
-    returns = []
+    returns, lengths, speeds, last_qpos = [], [], [], []
     for k in range(args.episodes):
         obs, _ = env.reset(seed=args.seed + k)
-        total, done = 0.0, False
+        total, steps, done, vx = 0.0, 0, False, []
         while not done:
             a = act(np.asarray(obs, dtype=np.float64))
-            obs, reward, terminated, truncated, _ = env.step(low + (a + 1.0) / 2.0 * (high - low))
+            obs, reward, terminated, truncated, info = env.step(low + (a + 1.0) / 2.0 * (high - low))
             total += reward
+            steps += 1
+            if "x_velocity" in info:
+                vx.append(info["x_velocity"])
             done = terminated or truncated
         returns.append(total)
-    print(json.dumps({"gym_id": policy["gym_id"], "algo": policy["algo"], "step": policy["step"], "mean": float(np.mean(returns)), "std": float(np.std(returns)), "returns": returns}))
+        lengths.append(steps)
+        speeds.append(float(np.mean(vx)) if vx else None)  # None: the task reports no x_velocity
+        # Where the episode ended: the first three coordinates (the planar root's x, z, pitch).
+        last_qpos.append([round(float(q), 4) for q in env.unwrapped.data.qpos[:3]])
+    print(json.dumps({"gym_id": policy["gym_id"], "algo": policy["algo"], "step": policy["step"], "mean": float(np.mean(returns)),
+                      "std": float(np.std(returns)), "returns": returns, "lengths": lengths,
+                      "mean_x_velocity": speeds, "last_qpos_head": last_qpos}))
 
 
 if __name__ == "__main__":

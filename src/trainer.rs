@@ -188,22 +188,28 @@ impl Trainer {
     /// Evaluates the policy over `episodes` episodes (deterministic, or sampled when `explore`);
     /// returns the returns.
     pub fn evaluate(&mut self, episodes: usize, explore: bool) -> Result<Vec<f64>> {
+        Ok(self.evaluate_episodes(episodes, explore)?.into_iter().map(|(ret, _)| ret).collect())
+    }
+
+    /// As [`Trainer::evaluate`], with each episode's length: `(return, steps)`.
+    pub fn evaluate_episodes(&mut self, episodes: usize, explore: bool) -> Result<Vec<(f64, usize)>> {
         let base = substream(self.cfg.seed, EVAL_SEED_STREAM).random::<u64>();
         let mut returns = Vec::with_capacity(episodes);
         let mut scratch = substream(self.cfg.seed, EVAL_SEED_STREAM + 1);
         for k in 0..episodes {
             let (mut obs, _) = self.eval_env.reset(Some(base.wrapping_add(k as u64)))?;
-            let mut total = 0.0;
+            let (mut total, mut steps) = (0.0, 0);
             loop {
                 let a = self.agent.act(&to_f32(&obs), explore, &mut scratch);
                 let s = self.eval_env.step(&to_env_action(&a, &self.low, &self.high))?;
                 total += s.reward;
+                steps += 1;
                 obs = s.obs;
                 if s.terminated || s.truncated {
                     break;
                 }
             }
-            returns.push(total);
+            returns.push((total, steps));
         }
         Ok(returns)
     }

@@ -80,6 +80,8 @@ fn killed_and_resumed_run_matches_the_uninterrupted_one() {
     };
     let v = eval(&whole);
     assert_eq!(v["returns"].as_array().unwrap().len(), 2);
+    let lengths: Vec<u64> = v["lengths"].as_array().unwrap().iter().map(|l| l.as_u64().unwrap()).collect();
+    assert!(lengths.len() == 2 && lengths.iter().all(|&l| (1..=1000).contains(&l)), "{v}");
     assert_eq!(eval(&whole.join("checkpoints")), v);
     assert!(snapshot(&whole) == before, "eval changed the run folder");
 }

@@ -15,7 +15,8 @@ pub struct EvalArgs {
     pub episodes: usize,
 }
 
-/// Runs `d2pc eval`: prints one JSON line with the mean, the standard deviation and each return.
+/// Runs `d2pc eval`: prints one JSON line with the mean, the standard deviation, each return and
+/// each episode's length.
 /// Reads the run and writes nothing, so it can score a run that is still training.
 pub fn run(args: EvalArgs) -> Result<()> {
     let is_checkpoint = !args.run.join("config.toml").exists() && args.run.join("state.json").exists();
@@ -24,9 +25,10 @@ pub fn run(args: EvalArgs) -> Result<()> {
         _ => args.run.as_path(),
     };
     let mut trainer = Trainer::at_checkpoint(run)?;
-    let returns = trainer.evaluate(args.episodes, false)?;
+    let episodes = trainer.evaluate_episodes(args.episodes, false)?;
+    let (returns, lengths): (Vec<f64>, Vec<usize>) = episodes.into_iter().unzip();
     let mean = returns.iter().sum::<f64>() / returns.len() as f64;
     let std = (returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / returns.len() as f64).sqrt();
-    println!("{}", serde_json::json!({ "episodes": returns.len(), "mean": mean, "std": std, "returns": returns }));
+    println!("{}", serde_json::json!({ "episodes": returns.len(), "mean": mean, "std": std, "returns": returns, "lengths": lengths }));
     Ok(())
 }
