@@ -194,7 +194,7 @@ impl Trainer {
     /// As [`Trainer::evaluate`], with each episode's length: `(return, steps)`.
     pub fn evaluate_episodes(&mut self, episodes: usize, explore: bool) -> Result<Vec<(f64, usize)>> {
         let base = substream(self.cfg.seed, EVAL_SEED_STREAM).random::<u64>();
-        let mut returns = Vec::with_capacity(episodes);
+        let mut results = Vec::with_capacity(episodes);
         let mut scratch = substream(self.cfg.seed, EVAL_SEED_STREAM + 1);
         for k in 0..episodes {
             let (mut obs, _) = self.eval_env.reset(Some(base.wrapping_add(k as u64)))?;
@@ -209,9 +209,9 @@ impl Trainer {
                     break;
                 }
             }
-            returns.push((total, steps));
+            results.push((total, steps));
         }
-        Ok(returns)
+        Ok(results)
     }
 
     /// Writes a checkpoint; `mid_episode` when the episode goes on after it (Ctrl-C).
