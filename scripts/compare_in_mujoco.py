@@ -2,8 +2,8 @@
 """Each run's final policy on our simulator and in MuJoCo, side by side: a Markdown table of the
 returns, the mean episode lengths, what ended the MuJoCo episodes and the mean forward speed there.
 
-Runs `d2pc eval <run> --episodes N` (our simulator) and `scripts/eval_in_mujoco.py <run>
---episodes N` (Gymnasium's MuJoCo task) for every run given. For the planar tasks an episode that
+Runs `d2pc eval <run> --episodes N` (our simulator) and `eval_in_mujoco.evaluate` (Gymnasium's
+MuJoCo task, seeds 0…N−1) for every run given. For the planar tasks an episode that
 ends before the time limit is put down to the torso height when its last height is outside the
 healthy range, else to the pitch (or, for the Hopper, the state bound).
 Versions pinned in scripts/requirements.txt. Run: python scripts/compare_in_mujoco.py
@@ -14,7 +14,8 @@ import argparse
 import json
 import os
 import subprocess
-import sys
+
+from eval_in_mujoco import evaluate
 
 # Gymnasium v5's healthy torso heights (open ranges) of the planar tasks.
 HEALTHY_Z = {"Hopper-v5": (0.7, float("inf")), "Walker2d-v5": (0.8, 2.0)}
@@ -26,16 +27,13 @@ def main():
     parser.add_argument("--d2pc", required=True, help="path of the d2pc binary")
     parser.add_argument("--episodes", type=int, default=10)
     args = parser.parse_args()
-    here = os.path.dirname(os.path.abspath(__file__))
     print("| run | ours: return | ours: mean length | MuJoCo: return | MuJoCo: mean length "
           "| MuJoCo: ended by height / pitch / time limit | MuJoCo: mean x velocity |")
     print("| --- | ---: | ---: | ---: | ---: | --- | ---: |")
     for run in args.runs:
         ours = json.loads(subprocess.run([args.d2pc, "eval", run, "--episodes", str(args.episodes)],
                                          capture_output=True, text=True, check=True).stdout)
-        out = subprocess.run([sys.executable, os.path.join(here, "eval_in_mujoco.py"), run, "--episodes", str(args.episodes)],
-                             capture_output=True, text=True, check=True).stdout
-        theirs = json.loads(out.strip().splitlines()[-1])
+        theirs = evaluate(run, args.episodes)
         lengths = theirs["lengths"]
         full = sum(1 for n in lengths if n == 1000)
         if theirs["gym_id"] in HEALTHY_Z:

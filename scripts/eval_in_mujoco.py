@@ -73,21 +73,18 @@ def make_policy(policy, tensors):
     raise ValueError(f"unknown policy kind {kind}")
 
 
-def main():
-    parser = argparse.ArgumentParser()
-    parser.add_argument("run")
-    parser.add_argument("--episodes", type=int, default=10)
-    parser.add_argument("--seed", type=int, default=0)
-    args = parser.parse_args()
-    ck = os.path.join(args.run, "checkpoints")
+def evaluate(run, episodes=10, seed=0):
+    """The run's final deterministic policy over `episodes` MuJoCo episodes (seeds seed, seed+1, …):
+    returns, and per episode its length, mean `x_velocity` and the head of its last `qpos`."""
+    ck = os.path.join(run, "checkpoints")
     with open(os.path.join(ck, "policy.json")) as f:
         policy = json.load(f)
     act = make_policy(policy, load_safetensors(os.path.join(ck, policy["weights"])))
     low, high = np.array(policy["action_low"]), np.array(policy["action_high"])
     env = gymnasium.make(policy["gym_id"])
     returns, lengths, speeds, last_qpos = [], [], [], []
-    for k in range(args.episodes):
-        obs, _ = env.reset(seed=args.seed + k)
+    for k in range(episodes):
+        obs, _ = env.reset(seed=seed + k)
         total, steps, done, vx = 0.0, 0, False, []
         while not done:
             a = act(np.asarray(obs, dtype=np.float64))
@@ -102,10 +99,18 @@ def main():
         speeds.append(float(np.mean(vx)) if vx else None)  # None: the task reports no x_velocity
         # Where the episode ended: the first three coordinates (the planar root's x, z, pitch).
         last_qpos.append([round(float(q), 4) for q in env.unwrapped.data.qpos[:3]])
-    print(json.dumps({"gym_id": policy["gym_id"], "algo": policy["algo"], "step": policy["step"], "mean": float(np.mean(returns)),
-                      "std": float(np.std(returns)), "returns": returns, "lengths": lengths,
-                      "mean_x_velocity": speeds, "last_qpos_head": last_qpos}))
+    return {"gym_id": policy["gym_id"], "algo": policy["algo"], "step": policy["step"], "mean": float(np.mean(returns)),
+            "std": float(np.std(returns)), "returns": returns, "lengths": lengths,
+            "mean_x_velocity": speeds, "last_qpos_head": last_qpos}
 
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("run")
+    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    print(json.dumps(evaluate(args.run, args.episodes, args.seed)))
 
 if __name__ == "__main__":
     main()

@@ -3,6 +3,7 @@
 
 mod commands;
 mod run_config;
+mod stats;
 mod trainer;
 
 use clap::{Parser, Subcommand};

@@ -341,16 +341,15 @@ impl Trainer {
             let stop = STOP.load(Ordering::SeqCst);
             if self.step % self.cfg.eval_every == 0 || self.step == self.cfg.steps {
                 let returns = self.evaluate(self.cfg.eval_episodes, false)?;
-                let mean = returns.iter().sum::<f64>() / returns.len() as f64;
+                let (mean, std) = crate::stats::mean_and_std(&returns);
                 // SD2PC's argmax policy has no zero-action bin with an even N; its sampled policy
                 // is logged beside it (ALGORITHMS.md, SD2PC acting).
                 let sampled = if self.agent.algo() == learn::algos::AlgoId::Sd2pc {
                     let r = self.evaluate(self.cfg.eval_episodes, true)?;
-                    format!("{:.3}", r.iter().sum::<f64>() / r.len() as f64)
+                    format!("{:.3}", crate::stats::mean_and_std(&r).0)
                 } else {
                     String::new()
                 };
-                let std = (returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / returns.len() as f64).sqrt();
                 last_eval = mean;
                 let ups = if update_time > 0.0 { updates as f64 / update_time } else { 0.0 };
                 let metrics: Vec<String> = last_metrics.iter().map(|(k, v)| format!("{k}={v:.6}")).collect();

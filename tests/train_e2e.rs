@@ -2,7 +2,7 @@
 //! last checkpoint reproduces the uninterrupted run's numbers exactly; an existing run folder is
 //! refused; unknown tasks, algorithms and settings are named; a corrupt or mismatched checkpoint is
 //! a clear error and is left as it was; Ctrl-C checkpoints and exits cleanly, and the run resumed
-//! from that checkpoint (taken mid-episode) also matches the uninterrupted one.
+//! from that checkpoint (taken mid-episode, on the Hopper) also matches the uninterrupted one.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -21,7 +21,11 @@ fn tmp(name: &str) -> PathBuf {
 const SMALL: [&str; 4] = ["--set", "hidden=[32, 32]", "--set", "batch_size=32"];
 
 fn train_args(dir: &Path, steps: &str) -> Vec<String> {
-    let mut a: Vec<String> = ["train", "--env", "inverted_double_pendulum", "--algo", "td3", "--steps", steps, "--warmup-steps", "300", "--eval-every", "250", "--eval-episodes", "2", "--checkpoint-every", "500", "--run-dir"]
+    train_args_on("inverted_double_pendulum", dir, steps)
+}
+
+fn train_args_on(env: &str, dir: &Path, steps: &str) -> Vec<String> {
+    let mut a: Vec<String> = ["train", "--env", env, "--algo", "td3", "--steps", steps, "--warmup-steps", "300", "--eval-every", "250", "--eval-episodes", "2", "--checkpoint-every", "500", "--run-dir"]
         .iter()
         .map(|s| s.to_string())
         .collect();
@@ -52,11 +56,7 @@ fn killed_and_resumed_run_matches_the_uninterrupted_one() {
 
     let killed = tmp("killed");
     let mut child = d2pc().args(train_args(&killed, "3000")).stderr(Stdio::null()).spawn().unwrap();
-    let start = Instant::now();
-    while !killed.join("checkpoints/state.json").exists() {
-        assert!(start.elapsed() < Duration::from_secs(120), "no checkpoint appeared");
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    wait_until("a checkpoint", || killed.join("checkpoints/state.json").exists());
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     let state = std::fs::read_to_string(killed.join("checkpoints/state.json")).unwrap();
@@ -160,28 +160,27 @@ fn mismatched_checkpoint_is_a_clear_error_and_is_kept() {
     assert!(snapshot(&dir) == before, "a failed resume changed the run folder");
 }
 
-/// Sends SIGINT (what Ctrl-C sends) to a child process.
-fn interrupt(child: &std::process::Child) {
-    let status = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
-    assert!(status.success());
-}
-
-/// Waits until the run's progress.csv has an evaluation row past `step`.
-fn wait_for_row_after(dir: &Path, step: u64) {
+/// Polls `done` until it holds, failing after two minutes.
+fn wait_until(what: &str, mut done: impl FnMut() -> bool) {
     let start = Instant::now();
-    loop {
-        let text = std::fs::read_to_string(dir.join("progress.csv")).unwrap_or_default();
-        if text.lines().skip(1).filter_map(|l| l.split(',').next()?.parse::<u64>().ok()).any(|s| s > step) {
-            return;
-        }
-        assert!(start.elapsed() < Duration::from_secs(120), "no evaluation after step {step}");
+    while !done() {
+        assert!(start.elapsed() < Duration::from_secs(120), "waited two minutes for {what}");
         std::thread::sleep(Duration::from_millis(5));
     }
 }
 
-/// Interrupts the running child with SIGINT; returns the step of the checkpoint it says it wrote.
+/// Waits until the run's progress.csv has an evaluation row past `step`.
+fn wait_for_row_after(dir: &Path, step: u64) {
+    wait_until(&format!("an evaluation after step {step}"), || {
+        let text = std::fs::read_to_string(dir.join("progress.csv")).unwrap_or_default();
+        text.lines().skip(1).filter_map(|l| l.split(',').next()?.parse::<u64>().ok()).any(|s| s > step)
+    });
+}
+
+/// Interrupts the running child with SIGINT (what Ctrl-C sends); returns the step of the
+/// checkpoint it says it wrote.
 fn interrupt_and_checkpoint_step(child: std::process::Child, dir: &Path) -> u64 {
-    interrupt(&child);
+    assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "Ctrl-C is a clean exit: {err}");
@@ -195,14 +194,16 @@ fn interrupt_and_checkpoint_step(child: std::process::Child, dir: &Path) -> u64 
 
 #[test]
 fn ctrl_c_checkpoints_mid_episode_and_the_resumed_run_matches_the_uninterrupted_one() {
+    // On the Hopper: the rebuilt episode has floor contacts.
     let steps = "6000";
+    let args = |dir: &Path| train_args_on("hopper", dir, steps);
     let whole = tmp("sigint-whole");
-    let out = d2pc().args(train_args(&whole, steps)).output().unwrap();
+    let out = d2pc().args(args(&whole)).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 
     // Interrupted twice (the second time after resuming), then resumed to the end.
     let dir = tmp("sigint");
-    let child = d2pc().args(train_args(&dir, steps)).stderr(Stdio::piped()).spawn().unwrap();
+    let child = d2pc().args(args(&dir)).stderr(Stdio::piped()).spawn().unwrap();
     wait_for_row_after(&dir, 250);
     let first = interrupt_and_checkpoint_step(child, &dir);
     let child = d2pc().args(["train", "--resume", dir.to_str().unwrap()]).stderr(Stdio::piped()).spawn().unwrap();

@@ -27,8 +27,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
     let mut trainer = Trainer::at_checkpoint(run)?;
     let episodes = trainer.evaluate_episodes(args.episodes, false)?;
     let (returns, lengths): (Vec<f64>, Vec<usize>) = episodes.into_iter().unzip();
-    let mean = returns.iter().sum::<f64>() / returns.len() as f64;
-    let std = (returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / returns.len() as f64).sqrt();
+    let (mean, std) = crate::stats::mean_and_std(&returns);
     println!("{}", serde_json::json!({ "episodes": returns.len(), "mean": mean, "std": std, "returns": returns, "lengths": lengths }));
     Ok(())
 }

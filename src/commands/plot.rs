@@ -77,8 +77,7 @@ fn aggregate(curves: &[&Curve]) -> Vec<(f64, f64, f64)> {
     (0..len)
         .map(|i| {
             let values: Vec<f64> = curves.iter().map(|c| c.points[i].1).collect();
-            let mean = values.iter().sum::<f64>() / values.len() as f64;
-            let sd = (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / values.len() as f64).sqrt();
+            let (mean, sd) = crate::stats::mean_and_std(&values);
             (curves[0].points[i].0 as f64, mean, sd)
         })
         .collect()
