@@ -46,6 +46,41 @@ JOINT_TYPES = {0: "free", 1: "ball", 2: "slide", 3: "hinge"}
 GEOM_TYPES = {0: "plane", 2: "sphere", 3: "capsule", 6: "box"}
 INTEGRATORS = {0: "Euler", 1: "RK4", 2: "implicit", 3: "implicitfast"}
 SOLVERS = {0: "PGS", 1: "CG", 2: "Newton"}
+CONES = {0: "pyramidal", 1: "elliptic"}
+
+
+def flag_names(bits, prefix):
+    """Names of the set bits of MuJoCo's disable/enable flags, lower case without the prefix."""
+    enum = mujoco.mjtDisableBit if prefix == "mjDSBL_" else mujoco.mjtEnableBit
+    names = []
+    for name in sorted(n for n in dir(enum) if n.startswith(prefix)):
+        if bits & int(getattr(enum, name)):
+            names.append(name[len(prefix):].lower())
+    return names
+
+
+def check_bodies(m):
+    """MuJoCo gives "simple" slider-only bodies (body_simple 2) a shortcut invweight0; the native
+    backend computes the general formula only, so the models must have none."""
+    for b in range(1, m.nbody):
+        if m.body_simple[b] == 2:
+            raise ValueError(f"body {b} is a simple slider body; the native backend does not model its invweight0")
+
+
+def passive_tendons(m):
+    """The number of tendons, each checked to have no effect on the dynamics (Humanoid's two fixed
+    tendons only report lengths): no stiffness, damping, friction loss, limit or actuator."""
+    for t in range(m.ntendon):
+        if m.tendon_stiffness[t] or m.tendon_damping[t] or m.tendon_frictionloss[t] or m.tendon_limited[t]:
+            raise ValueError(f"tendon {t} acts on the dynamics; the models support passive tendons only")
+    if any(m.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT for a in range(m.nu)):
+        raise ValueError("an actuator drives something other than a joint")
+    return m.ntendon
+
+
+def nonzero_options(opt):
+    """Physics options that would need modelling when not zero (magnetic only feeds sensors)."""
+    return [name for name in ("wind", "density", "viscosity", "o_margin") if np.any(np.asarray(getattr(opt, name)) != 0)]
 
 
 def num(x):
@@ -101,6 +136,7 @@ def convert(task, xml, frame_skip):
     m = mujoco.MjModel.from_xml_path(os.path.join(ASSETS, xml))
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
+    check_bodies(m)
 
     free_root = any(m.jnt_type[j] == 0 for j in range(m.njnt))
     links, joints, geoms_toml, bodies_toml, joints_toml = [], [], [], [], []
@@ -214,6 +250,9 @@ def convert(task, xml, frame_skip):
         bodies_toml.append(
             f'[[body]]\nname = "{name}"\nindex = {b}\nparent = "{body_name(m, parent)}"\n'
             f"body_origin = {toml_list(clean(-anchor[b]))}\nmass = {num(m.body_mass[b])}\n"
+            f"pos = {toml_list(m.body_pos[b])}\nquat = {toml_list(m.body_quat[b])}\n"
+            f"ipos = {toml_list(m.body_ipos[b])}\niquat = {toml_list(m.body_iquat[b])}\n"
+            f"inertia = {toml_list(m.body_inertia[b])}\n"
         )
 
     for j in range(m.njnt):
@@ -230,6 +269,7 @@ def convert(task, xml, frame_skip):
             f"springref = {toml_list(m.qpos_spring[m.jnt_qposadr[j]:m.jnt_qposadr[j] + (7 if jt == 'free' else 1)])}\n"
             f"solref_limit = {toml_list(m.jnt_solref[j])}\nsolimp_limit = {toml_list(m.jnt_solimp[j])}\n"
             f"margin = {num(m.jnt_margin[j])}\n"
+            f"solref_friction = {toml_list(m.dof_solref[dof])}\nsolimp_friction = {toml_list(m.dof_solimp[dof])}\n"
         )
 
     actuators_toml = []
@@ -248,7 +288,8 @@ def convert(task, xml, frame_skip):
             f"size = {toml_list(m.geom_size[g])}\npos = {toml_list(m.geom_pos[g])}\nquat = {toml_list(m.geom_quat[g])}\n"
             f"friction = {toml_list(m.geom_friction[g])}\ncontype = {m.geom_contype[g]}\nconaffinity = {m.geom_conaffinity[g]}\n"
             f"condim = {m.geom_condim[g]}\nmargin = {num(m.geom_margin[g])}\nsolref = {toml_list(m.geom_solref[g])}\n"
-            f"solimp = {toml_list(m.geom_solimp[g])}\n"
+            f"solimp = {toml_list(m.geom_solimp[g])}\ngap = {num(m.geom_gap[g])}\npriority = {m.geom_priority[g]}\n"
+            f"solmix = {num(m.geom_solmix[g])}\n"
         )
 
     sites_toml = []
@@ -272,7 +313,13 @@ def convert(task, xml, frame_skip):
         + f'\n[model]\nname = "{task}"\nsource = "{xml}"\ntimestep = {num(opt.timestep)}\nframe_skip = {frame_skip}\n'
         f"gravity = {toml_list(opt.gravity)}\nintegrator = \"{INTEGRATORS[opt.integrator]}\"\nsolver = \"{SOLVERS[opt.solver]}\"\n"
         f"iterations = {opt.iterations}\nfree_root = {'true' if free_root else 'false'}\nnq = {m.nq}\nnv = {m.nv}\nnu = {m.nu}\n"
-        f"total_mass = {num(sum(m.body_mass))}\n\n"
+        f"total_mass = {num(sum(m.body_mass))}\n"
+        f"tolerance = {num(opt.tolerance)}\nls_tolerance = {num(opt.ls_tolerance)}\nls_iterations = {opt.ls_iterations}\n"
+        f"impratio = {num(opt.impratio)}\ncone = \"{CONES[opt.cone]}\"\nnoslip_iterations = {opt.noslip_iterations}\n"
+        f"disabled = [{', '.join(chr(34) + n + chr(34) for n in flag_names(opt.disableflags, 'mjDSBL_'))}]\n"
+        f"enabled = [{', '.join(chr(34) + n + chr(34) for n in flag_names(opt.enableflags, 'mjENBL_'))}]\n"
+        f"nonzero_options = [{', '.join(chr(34) + n + chr(34) for n in nonzero_options(opt))}]\n"
+        f"passive_tendons = {passive_tendons(m)}\nequalities = {m.neq}\n\n"
         + "\n".join(bodies_toml)
         + "\n"
         + "\n".join(joints_toml)

@@ -18,6 +18,19 @@ For each of the six tasks, writes `tests/golden/<task>.json` with
     reference the Rust task functions are compared with (TASKS.md §2: the returned observation lags
     the state slightly under RK4).
 
+  * for the native physics backend: MuJoCo's constants `body_invweight0` and `dof_invweight0`, and
+    at every recorded state (fresh data, the state set, ctrl = the action, `mj_forward` +
+    `mj_rnePostConstraint`) the contacts (geom pair, dist, pos, frame, includemargin, dim), the
+    number of constraint rows by type, qacc, qfrc_bias, qfrc_constraint and cfrc_ext;
+  * `episodes`: for reset seeds 0-4 of Gymnasium's v5 task, the reset state and observation, the
+    zero-action episode (length, return, with termination) and a random-action rollout (actions
+    `default_rng(seed + 1000).uniform`, rounded to 6 significant digits before they are applied;
+    up to 1000 steps with termination switched off where the task allows it; per-step rewards and
+    the step at which the terminating task would have ended);
+  * `saturated`: from the seed-0 reset state, 10 000 control steps each of all-+1, all-−1 and
+    alternating (+1, −1 every step) actions with termination off, and the lowest point any
+    floor-colliding geom reached (m, measured after every control step at the final state).
+
 Versions are pinned in `scripts/requirements.txt`. Run from the repository root:
     python scripts/mujoco_reference.py
 """
@@ -91,6 +104,8 @@ def model_facts(m, frame_skip):
         for a in range(m.nu)
     ]
     return {
+        "body_invweight0": r(m.body_invweight0, 17),
+        "dof_invweight0": r(m.dof_invweight0, 17),
         "nq": m.nq,
         "nv": m.nv,
         "nu": m.nu,
@@ -125,6 +140,41 @@ def reset(m, d, rng, scale, gaussian):
     mujoco.mj_forward(m, d)
 
 
+CONSTRAINT_TYPES = {
+    int(mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF): "frictionloss",
+    int(mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT): "limit",
+    int(mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS): "contact",
+    int(mujoco.mjtConstraint.mjCNSTR_CONTACT_PYRAMIDAL): "contact",
+}
+
+
+def constraints(m, d):
+    """Contacts and constraint rows after `mj_forward`, and the forces they give."""
+    mujoco.mj_rnePostConstraint(m, d)
+    contacts = [
+        {
+            "geom": [int(c.geom[0]), int(c.geom[1])],
+            "dist": float(c.dist),
+            "pos": r(c.pos, 17),
+            "frame": r(c.frame, 17),
+            "includemargin": float(c.includemargin),
+            "dim": int(c.dim),
+        }
+        for c in d.contact[: d.ncon]
+    ]
+    rows = {"frictionloss": 0, "limit": 0, "contact": 0}
+    for t in d.efc_type[: d.nefc]:
+        rows[CONSTRAINT_TYPES[int(t)]] += 1
+    return {
+        "contacts": contacts,
+        "rows": rows,
+        "qacc": r(d.qacc, 17),
+        "qfrc_bias": r(d.qfrc_bias, 17),
+        "qfrc_constraint": r(d.qfrc_constraint, 17),
+        "cfrc_ext": r(d.cfrc_ext, 17),
+    }
+
+
 def one_step_from(m, qpos, qvel, action, frame_skip):
     d = mujoco.MjData(m)
     d.qpos[:] = qpos
@@ -132,6 +182,7 @@ def one_step_from(m, qpos, qvel, action, frame_skip):
     d.ctrl[:] = action
     mujoco.mj_forward(m, d)
     kin = kinematics(m, d)
+    kin.update(constraints(m, d))
     mujoco.mj_step(m, d, nstep=frame_skip)
     return kin, d.qpos.copy(), d.qvel.copy()
 
@@ -178,7 +229,7 @@ def env_steps(task):
         for t in range(ENV_STEPS):
             action = act_rng.uniform(lo, hi).astype(np.float64)
             qpos0, qvel0 = u.data.qpos.copy(), u.data.qvel.copy()
-            obs, reward, terminated, _, info = u.step(action)
+            obs, reward, terminated, _, returned_info = u.step(action)
             qpos1, qvel1 = u.data.qpos.copy(), u.data.qvel.copy()
             # Gymnasium's functions at the recorded states.
             at_state(env, qpos0, qvel0, action)
@@ -204,6 +255,8 @@ def env_steps(task):
                     "qvel": r(qvel1, 17),
                     "returned_obs": r(obs),
                     "returned_reward": float(reward),
+                    "returned_terminated": bool(terminated),
+                    "returned_info": {k: float(np.asarray(v).ravel()[0]) if np.size(v) == 1 else r(v, 17) for k, v in returned_info.items()},
                     "obs": r(ref_obs),
                     "reward": float(ref_reward),
                     "unhealthy": bool(ref_terminated),
@@ -214,6 +267,114 @@ def env_steps(task):
             u.set_state(qpos1, qvel1)
     env.close()
     return steps
+
+
+EPISODE_SEEDS = [0, 1, 2, 3, 4]
+ROLLOUT_STEPS = 1000
+SATURATED_STEPS = 10_000
+
+
+def six_digits(a):
+    return np.array([float(f"{x:.6g}") for x in a])
+
+
+def healthy_flag(task):
+    """Whether the task can run on past an unhealthy state (Gymnasium's `terminate_when_unhealthy`)."""
+    return task not in ("half_cheetah", "inverted_double_pendulum")
+
+
+def random_rollout(task, seed):
+    """Random actions from the seed's reset: the actions, the per-step rewards of the task with
+    termination off (where it can be switched off; else until it ends) and the step at which the
+    terminating task ends (its episode length)."""
+    term = gymnasium.make(GYM_IDS[task])
+    free = gymnasium.make(GYM_IDS[task], terminate_when_unhealthy=False) if healthy_flag(task) else None
+    term.reset(seed=seed)
+    if free is not None:
+        free.reset(seed=seed)
+    act_rng = np.random.default_rng(seed + 1000)
+    lo, hi = term.action_space.low, term.action_space.high
+    actions, rewards, ended = [], [], None
+    for t in range(ROLLOUT_STEPS):
+        a = six_digits(act_rng.uniform(lo, hi))
+        actions.append([float(x) for x in a])
+        if ended is None:
+            _, reward, terminated, truncated, _ = term.step(a)
+            if terminated or truncated:
+                ended = t + 1
+        if free is None:
+            rewards.append(float(reward))
+            if ended is not None:
+                break
+        else:
+            _, reward, _, truncated, _ = free.step(a)
+            rewards.append(float(reward))
+            if truncated:
+                break
+    term.close()
+    if free is not None:
+        free.close()
+    return actions, rewards, ended
+
+
+def episodes(task):
+    env = gymnasium.make(GYM_IDS[task])
+    out = []
+    for seed in EPISODE_SEEDS:
+        obs, _ = env.reset(seed=seed)
+        u = env.unwrapped
+        rec = {"seed": seed, "reset_qpos": r(u.data.qpos, 17), "reset_qvel": r(u.data.qvel, 17), "reset_obs": r(obs, 17)}
+        zero = np.zeros(env.action_space.shape)
+        length, ret, done = 0, 0.0, False
+        while not done:
+            _, reward, terminated, truncated, _ = env.step(zero)
+            length, ret, done = length + 1, ret + reward, terminated or truncated
+        rec["zero_length"], rec["zero_return"] = length, float(ret)
+        actions, rewards, ended = random_rollout(task, seed)
+        rec["random_actions"], rec["random_rewards"], rec["random_length"] = actions, rewards, ended
+        out.append(rec)
+    env.close()
+    return out
+
+
+def lowest_point(m, d, geoms):
+    """The lowest z of the given sphere and capsule geoms at the current qpos."""
+    mujoco.mj_kinematics(m, d)
+    low = np.inf
+    for g in geoms:
+        z, radius = d.geom_xpos[g][2], m.geom_size[g][0]
+        if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE:
+            z -= abs(d.geom_xmat[g][8]) * m.geom_size[g][1]
+        low = min(low, z - radius)
+    return float(low)
+
+
+def saturated(task):
+    env = gymnasium.make(GYM_IDS[task], **({"terminate_when_unhealthy": False} if healthy_flag(task) else {}))
+    u = env.unwrapped
+    m = u.model
+    floor = [g for g in range(m.ngeom) if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE]
+    geoms = [
+        g
+        for g in range(m.ngeom)
+        if g not in floor
+        and any((m.geom_contype[g] & m.geom_conaffinity[f]) or (m.geom_contype[f] & m.geom_conaffinity[g]) for f in floor)
+    ]
+    out = {}
+    for name in ("plus", "minus", "alternating"):
+        env.reset(seed=0)
+        lo, hi = env.action_space.low, env.action_space.high
+        low = np.inf
+        for t in range(SATURATED_STEPS):
+            a = hi if name == "plus" or (name == "alternating" and t % 2 == 0) else lo
+            u.do_simulation(a, u.frame_skip)
+            if not (np.all(np.isfinite(u.data.qpos)) and np.all(np.isfinite(u.data.qvel))):
+                raise RuntimeError(f"{task}: MuJoCo diverged under {name} actions at step {t}")
+            if geoms:
+                low = min(low, lowest_point(m, u.data, geoms))
+        out[name] = low if geoms else None
+    env.close()
+    return out
 
 
 def main():
@@ -253,6 +414,8 @@ def main():
             "model": model_facts(m, frame_skip),
             "states": states,
             "env_steps": env_steps(task),
+            "episodes": episodes(task),
+            "saturated": saturated(task),
         }
         path = os.path.join(OUT, f"{task}.json")
         with open(path, "w") as f:

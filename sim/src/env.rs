@@ -2,6 +2,7 @@
 //! the registry [`make`].
 
 use crate::error::{Error, Result};
+use crate::physics::Physics;
 use crate::task_id::TaskSpec;
 use std::collections::BTreeMap;
 
@@ -99,10 +100,16 @@ impl<E: Env> Env for TimeLimit<E> {
 /// Gymnasium's time limit of the six tasks.
 pub const MAX_EPISODE_STEPS: usize = 1000;
 
-/// The v5 task `name` (short name or Gymnasium id) with default options and the 1000-step limit.
+/// The v5 task `name` (short name or Gymnasium id) with default options and the 1000-step limit,
+/// on the default physics backend.
 pub fn make(name: &str) -> Result<Box<dyn Env>> {
+    make_on(name, Physics::default())
+}
+
+/// [`make`] on a chosen physics backend.
+pub fn make_on(name: &str, physics: Physics) -> Result<Box<dyn Env>> {
     let spec = TaskSpec::parse(name)?;
-    crate::tasks::make_task(spec).map(|env| -> Box<dyn Env> { Box::new(TimeLimit::new(env as Box<dyn Env>, MAX_EPISODE_STEPS)) })
+    crate::tasks::make_task(spec, physics).map(|env| -> Box<dyn Env> { Box::new(TimeLimit::new(env as Box<dyn Env>, MAX_EPISODE_STEPS)) })
 }
 
 /// A boxed environment is an environment (so `TimeLimit` can wrap any task).

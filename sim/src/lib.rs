@@ -35,5 +35,6 @@ pub mod task_id;
 pub mod tasks;
 
 pub use error::{Error, Result};
-pub use env::{make, Env, Info, Step, TimeLimit};
+pub use env::{make, make_on, Env, Info, Step, TimeLimit};
+pub use physics::Physics;
 pub use task_id::{GymVersion, TaskId, TaskSpec};

@@ -11,7 +11,7 @@ mod common;
 use common::*;
 use rand::{Rng, SeedableRng};
 use sim::model::Model;
-use sim::physics::{PhysicsSettings, World};
+use sim::physics::{Physics, World};
 use sim::TaskId;
 
 fn norm(v: impl Iterator<Item = f64>) -> f64 {
@@ -24,7 +24,7 @@ fn norm(v: impl Iterator<Item = f64>) -> f64 {
 fn one_step_errors(task: TaskId) -> (f64, f64, f64, f64) {
     let g = golden(task);
     let model = Model::builtin(task).unwrap();
-    let mut world = World::new(model.clone(), PhysicsSettings::for_model(&model)).unwrap();
+    let mut world = World::new(model.clone(), Physics::Rapier).unwrap();
     let scale = (g.states.iter().map(|s| norm(s.next_qvel.iter().zip(&s.qvel).map(|(a, b)| a - b)).powi(2)).sum::<f64>() / g.states.len() as f64).sqrt();
     let (mut errors, mut with_contact, mut without) = (Vec::new(), Vec::new(), Vec::new());
     for s in &g.states {
@@ -62,7 +62,7 @@ fn dynamics(task: TaskId, max_median: f64, max_p90: f64) {
 fn stability(task: TaskId, max_depth: f64) {
     let model = Model::builtin(task).unwrap();
     for seed in 0..3u64 {
-        let mut world = World::new(model.clone(), PhysicsSettings::for_model(&model)).unwrap();
+        let mut world = World::new(model.clone(), Physics::Rapier).unwrap();
         let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
         let ranges: Vec<[f64; 2]> = model.companion.actuator.iter().map(|a| a.ctrlrange).collect();
         let mut lowest = f64::INFINITY;
@@ -108,7 +108,7 @@ task_tests!(inverted_double_pendulum_one_step, inverted_double_pendulum_stays_fi
 fn planar_bodies_feel_floor_friction() {
     for task in [TaskId::Hopper, TaskId::Walker2d, TaskId::HalfCheetah, TaskId::Ant] {
         let model = Model::builtin(task).unwrap();
-        let mut world = World::new(model.clone(), PhysicsSettings::for_model(&model)).unwrap();
+        let mut world = World::new(model.clone(), Physics::Rapier).unwrap();
         let qpos: Vec<f64> = model.companion.joint.iter().flat_map(|j| j.qpos0.clone()).collect();
         let mut qvel = vec![0.0; world.nv()];
         qvel[0] = 1.0; // rootx, or the free joint's x velocity

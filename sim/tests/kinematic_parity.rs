@@ -1,32 +1,41 @@
-//! Kinematic parity with MuJoCo: at every recorded state of `tests/golden/<task>.json`, body
-//! positions, orientations, centres of mass, subtree centres of mass, `cinert`, `cvel`, sites and
-//! `qfrc_actuator` equal MuJoCo's (`mj_forward` at that state) within f32 rounding, and
-//! `qpos`/`qvel` read back what was set. Regenerate the data: `python scripts/mujoco_reference.py`.
+//! Kinematic parity with MuJoCo, both backends: at every recorded state of
+//! `tests/golden/<task>.json`, body positions, orientations, centres of mass, subtree centres of
+//! mass, `cinert`, `cvel`, sites and `qfrc_actuator` equal MuJoCo's (`mj_forward` at that state),
+//! and `qpos`/`qvel` read back what was set: within f32 rounding on the Rapier backend (which
+//! normalises the free joint's quaternion), within the golden data's 12 significant digits on the
+//! native one (which keeps `qpos` exactly as set). Regenerate the data:
+//! `python scripts/mujoco_reference.py`.
 
 mod common;
 
 use common::*;
 use sim::model::Model;
-use sim::physics::{PhysicsSettings, World};
+use sim::physics::{Physics, RapierSettings, World};
 use sim::TaskId;
 
-/// The state is f32 (Rapier's precision): errors relative to `1 + max |value|`, hinge angles
-/// reaching ~50 rad in the pendulum's random rollouts.
-const TOL: f64 = 2e-5;
+/// Rapier's state is f32: errors relative to `1 + max |value|`, hinge angles reaching ~50 rad in
+/// the pendulum's random rollouts.
+const RAPIER_TOL: f64 = 2e-5;
+/// The golden data carries 12 significant digits.
+const NATIVE_TOL: f64 = 1e-10;
 
 fn rel(mine: &[f64], theirs: &[f64]) -> f64 {
     max_abs_diff(mine, theirs) / (1.0 + theirs.iter().fold(0.0f64, |a, b| a.max(b.abs())))
 }
 
-fn check(task: TaskId) {
+fn check(task: TaskId, physics: Physics) {
     let g = golden(task);
-    let mut world = World::new(Model::builtin(task).unwrap(), PhysicsSettings::default()).unwrap();
+    let model = Model::builtin(task).unwrap();
+    let (mut world, tol) = match physics {
+        Physics::Rapier => (World::rapier(model, RapierSettings::default()).unwrap(), RAPIER_TOL),
+        Physics::Native => (World::new(model, Physics::Native).unwrap(), NATIVE_TOL),
+    };
     let mut worst: Vec<(&str, f64)> = vec![("qpos", 0.0), ("qvel", 0.0), ("xpos", 0.0), ("xquat", 0.0), ("xipos", 0.0), ("subtree_com", 0.0), ("cinert", 0.0), ("cvel", 0.0), ("site_xpos", 0.0), ("qfrc_actuator", 0.0)];
     for s in &g.states {
         world.set_state(&s.qpos, &s.qvel).unwrap();
         world.set_ctrl(&s.action).unwrap();
         let mut qn = s.qpos.clone();
-        if world.nq() != world.nv() {
+        if world.nq() != world.nv() && physics == Physics::Rapier {
             let n = (qn[3] * qn[3] + qn[4] * qn[4] + qn[5] * qn[5] + qn[6] * qn[6]).sqrt();
             for q in &mut qn[3..7] {
                 *q /= n;
@@ -39,54 +48,60 @@ fn check(task: TaskId) {
                 a.iter().map(move |x| if dot < 0.0 { -x } else { *x }).collect::<Vec<_>>()
             }).collect()
         };
-        let mut qpos = world.qpos();
-        if world.nq() != world.nv() {
+        let mut qpos = world.qpos().to_vec();
+        if world.nq() != world.nv() && physics == Physics::Rapier {
             let fixed = quat_sign(qpos[3..7].to_vec(), &qn[3..7]);
             qpos[3..7].copy_from_slice(&fixed);
         }
         let errors = [
             rel(&qpos, &qn),
-            rel(&world.qvel(), &s.qvel),
-            max_abs_diff(&flat(&world.xpos()), &s.xpos),
-            max_abs_diff(&quat_sign(flat(&world.xquat()), &s.xquat), &s.xquat),
-            max_abs_diff(&flat(&world.xipos()), &s.xipos),
-            max_abs_diff(&flat(&world.subtree_com()), &s.subtree_com),
-            rel(&flat(&world.cinert()), &s.cinert),
-            rel(&flat(&world.cvel()), &s.cvel),
-            max_abs_diff(&flat(&world.site_xpos()), &s.site_xpos),
-            max_abs_diff(&world.qfrc_actuator(), &s.qfrc_actuator),
+            rel(world.qvel(), &s.qvel),
+            max_abs_diff(&flat(world.xpos()), &s.xpos),
+            max_abs_diff(&quat_sign(flat(world.xquat()), &s.xquat), &s.xquat),
+            max_abs_diff(&flat(world.xipos()), &s.xipos),
+            max_abs_diff(&flat(world.subtree_com()), &s.subtree_com),
+            rel(&flat(world.cinert()), &s.cinert),
+            rel(&flat(world.cvel()), &s.cvel),
+            max_abs_diff(&flat(world.site_xpos()), &s.site_xpos),
+            rel(world.qfrc_actuator(), &s.qfrc_actuator),
         ];
         for (w, e) in worst.iter_mut().zip(errors) {
             w.1 = w.1.max(e);
         }
     }
-    println!("{}: worst errors over {} states: {worst:?}", task.name(), g.states.len());
+    println!("{} ({physics}): worst errors over {} states: {worst:?}", task.name(), g.states.len());
     for (name, e) in worst {
-        assert!(e < TOL, "{}: {name} differs from MuJoCo by {e} (tolerance {TOL})", task.name());
+        assert!(e < tol, "{} ({physics}): {name} differs from MuJoCo by {e} (tolerance {tol})", task.name());
     }
 }
 
 #[test]
 fn hopper() {
-    check(TaskId::Hopper);
+    check(TaskId::Hopper, Physics::Rapier);
+    check(TaskId::Hopper, Physics::Native);
 }
 #[test]
 fn walker2d() {
-    check(TaskId::Walker2d);
+    check(TaskId::Walker2d, Physics::Rapier);
+    check(TaskId::Walker2d, Physics::Native);
 }
 #[test]
 fn half_cheetah() {
-    check(TaskId::HalfCheetah);
+    check(TaskId::HalfCheetah, Physics::Rapier);
+    check(TaskId::HalfCheetah, Physics::Native);
 }
 #[test]
 fn ant() {
-    check(TaskId::Ant);
+    check(TaskId::Ant, Physics::Rapier);
+    check(TaskId::Ant, Physics::Native);
 }
 #[test]
 fn humanoid() {
-    check(TaskId::Humanoid);
+    check(TaskId::Humanoid, Physics::Rapier);
+    check(TaskId::Humanoid, Physics::Native);
 }
 #[test]
 fn inverted_double_pendulum() {
-    check(TaskId::InvertedDoublePendulum);
+    check(TaskId::InvertedDoublePendulum, Physics::Rapier);
+    check(TaskId::InvertedDoublePendulum, Physics::Native);
 }

@@ -1,6 +1,6 @@
 //! Model parity with MuJoCo's compiled model (`tests/golden/<task>.json`, written by
 //! `python scripts/mujoco_reference.py`): every body's mass, inertia and inertial frame as loaded
-//! into Rapier, every joint's axis, range, damping, armature and stiffness, and every actuator's
+//! into the Rapier backend, every joint's axis, range, damping, armature and stiffness, and every actuator's
 //! gear and control range, within relative 1e-6 (inertia tensors: 5e-4 of the body's scale, see `INERTIA_TOL`).
 
 mod common;
@@ -24,7 +24,7 @@ fn check(task: TaskId) {
     let c = &model.companion;
     assert_eq!((c.model.nq, c.model.nv, c.model.nu), (g.nq, g.nv, g.nu));
     assert!(close(c.model.timestep, g.timestep) && c.model.frame_skip == g.frame_skip);
-    let world = sim::physics::World::for_model(model.clone()).unwrap();
+    let world = sim::physics::RapierWorld::for_model(model.clone()).unwrap();
     let loaded = world.body_inertials();
     assert_eq!(loaded.len(), g.bodies.len() - 1);
     for (gb, (mass, com, inertia)) in g.bodies[1..].iter().zip(&loaded) {

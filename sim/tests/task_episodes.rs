@@ -7,7 +7,7 @@
 //! and clear errors for bad actions.
 
 use rand::{Rng, SeedableRng};
-use sim::{make, Env, TaskId};
+use sim::{make_on, Env, Physics, TaskId};
 
 /// MuJoCo's zero- and random-action statistics over seeds 0–4 (TASKS.md §4):
 /// (zero length mean, sd, zero return mean, sd, random length mean, random return mean).
@@ -42,7 +42,7 @@ fn mean(v: &[f64]) -> f64 {
 }
 
 fn behaviour(task: TaskId) {
-    let mut env = make(task.name()).unwrap();
+    let mut env = make_on(task.name(), Physics::Rapier).unwrap();
     let zero = vec![0.0; env.action_dim()];
     let runs: Vec<(usize, f64)> = (0..5).map(|s| episode(env.as_mut(), s, |_| zero.clone())).collect();
     let lengths: Vec<f64> = runs.iter().map(|r| r.0 as f64).collect();
@@ -78,7 +78,7 @@ fn behaviour(task: TaskId) {
 }
 
 fn basics(task: TaskId) {
-    let mut env = make(task.name()).unwrap();
+    let mut env = make_on(task.name(), Physics::Rapier).unwrap();
     assert_eq!((env.observation_dim(), env.action_dim()), (task.observation_dim(), task.action_dim()));
     let bound = if task == TaskId::Humanoid { 0.4 } else { 1.0 };
     assert!(env.action_low().iter().all(|&l| l == -bound) && env.action_high().iter().all(|&h| h == bound));
@@ -92,7 +92,7 @@ fn basics(task: TaskId) {
     assert!(env.step(&nan).unwrap_err().to_string().contains("finite"));
     // Determinism: same seed, same episode, bit for bit.
     let roll = |seed: u64| {
-        let mut e = make(task.name()).unwrap();
+        let mut e = make_on(task.name(), Physics::Rapier).unwrap();
         let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
         let (mut bits, _) = e.reset(Some(seed)).unwrap();
         for _ in 0..20 {
@@ -146,7 +146,7 @@ task!(inverted_double_pendulum_zero_action_episodes, inverted_double_pendulum_ba
 /// HalfCheetah never terminates: zero actions run to the time limit, truncated at exactly 1000.
 #[test]
 fn half_cheetah_truncates_at_1000() {
-    let mut env = make("HalfCheetah-v5").unwrap();
+    let mut env = make_on("HalfCheetah-v5", Physics::Rapier).unwrap();
     env.reset(Some(0)).unwrap();
     for t in 1..=1000 {
         let s = env.step(&[0.0; 6]).unwrap();

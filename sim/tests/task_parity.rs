@@ -9,7 +9,7 @@ mod common;
 
 use common::*;
 use sim::tasks::*;
-use sim::TaskId;
+use sim::{Physics, TaskId};
 
 const TOL: f64 = 2e-5;
 
@@ -30,7 +30,7 @@ fn contact_entries(task: TaskId) -> std::ops::Range<usize> {
 fn check<T: Task>(task: T) {
     let id = task.id();
     let g = golden(id);
-    let mut env = TaskEnv::new(task).unwrap();
+    let mut env = TaskEnv::on(task, Physics::Rapier).unwrap();
     let contact = contact_entries(id);
     let mut worst_contact: f64 = 0.0;
     for s in &g.env_steps {
@@ -117,7 +117,7 @@ fn inverted_double_pendulum() {
 #[test]
 fn inverted_double_pendulum_slider_limit_force() {
     let g = golden(TaskId::InvertedDoublePendulum);
-    let mut env = TaskEnv::new(InvertedDoublePendulum::new(InvertedDoublePendulumConfig::default())).unwrap();
+    let mut env = TaskEnv::on(InvertedDoublePendulum::new(InvertedDoublePendulumConfig::default()), Physics::Rapier).unwrap();
     let (mut agree, mut engaged_both) = (0, 0);
     for s in &g.env_steps {
         env.world_mut().set_state(&s.qpos_before, &s.qvel_before).unwrap();

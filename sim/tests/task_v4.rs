@@ -4,7 +4,7 @@
 use rand::{Rng, SeedableRng};
 use sim::model::Model;
 use sim::tasks::*;
-use sim::{make, Env, GymVersion, TaskId, TaskSpec};
+use sim::{make_on, Env, GymVersion, Physics, TaskId, TaskSpec};
 
 #[test]
 fn registry_parses_both_versions_and_names_the_valid_ones() {
@@ -23,13 +23,13 @@ fn registry_parses_both_versions_and_names_the_valid_ones() {
 #[test]
 fn v4_dimensions() {
     for (name, dim) in [("Hopper-v4", 11), ("Walker2d-v4", 17), ("HalfCheetah-v4", 17), ("Ant-v4", 27), ("Humanoid-v4", 376), ("InvertedDoublePendulum-v4", 11)] {
-        let mut env = make(name).unwrap();
+        let mut env = make_on(name, Physics::Rapier).unwrap();
         assert_eq!(env.observation_dim(), dim, "{name}");
         let (obs, info) = env.reset(Some(0)).unwrap();
         assert_eq!(obs.len(), dim, "{name}");
         assert!(info.is_empty(), "{name}: v4's reset info is empty, got {info:?}");
     }
-    let ant = TaskEnv::new(AntV4 { base: Ant::new(AntConfig::default()), use_contact_forces: true }).unwrap();
+    let ant = TaskEnv::on(AntV4 { base: Ant::new(AntConfig::default()), use_contact_forces: true }, Physics::Rapier).unwrap();
     assert_eq!(ant.observation_dim(), 111);
 }
 
@@ -45,7 +45,7 @@ fn v4_info_keys() {
         ("InvertedDoublePendulum-v4", &[]),
     ];
     for (name, keys) in expected {
-        let mut env = make(name).unwrap();
+        let mut env = make_on(name, Physics::Rapier).unwrap();
         env.reset(Some(1)).unwrap();
         let step = env.step(&vec![0.0; env.action_dim()]).unwrap();
         let got: Vec<&str> = step.info.keys().copied().collect();
@@ -98,8 +98,8 @@ fn episodes(env: &mut dyn Env, seed: u64, episodes: usize, key: &str) -> Vec<(f6
 #[test]
 fn v4_returns_are_v5_returns_plus_the_bonus_rule() {
     for (task, bonus) in [(TaskId::Hopper, 1.0), (TaskId::HalfCheetah, 0.0), (TaskId::Ant, 1.0), (TaskId::Humanoid, 5.0), (TaskId::InvertedDoublePendulum, 10.0)] {
-        let mut v4 = make(&TaskSpec { task, version: GymVersion::V4 }.gym_id()).unwrap();
-        let mut v5 = make(task.gym_id()).unwrap();
+        let mut v4 = make_on(&TaskSpec { task, version: GymVersion::V4 }.gym_id(), Physics::Rapier).unwrap();
+        let mut v5 = make_on(task.gym_id(), Physics::Rapier).unwrap();
         let (r4, r5) = (episodes(&mut v4, 3, 4, ""), episodes(&mut v5, 3, 4, "reward_contact"));
         let mut terminated = 0;
         for ((ret4, term4, _), (ret5, term5, contact5)) in r4.iter().zip(&r5) {
@@ -117,8 +117,8 @@ fn v4_returns_are_v5_returns_plus_the_bonus_rule() {
 /// Humanoid-v4's blocks hold the world body and the free-joint dofs; the rest are v5's entries.
 #[test]
 fn humanoid_v4_observation_is_v5_with_the_world_body_and_free_dofs() {
-    let mut v4 = TaskEnv::new(HumanoidV4(Humanoid::new(HumanoidConfig::default()))).unwrap();
-    let mut v5 = TaskEnv::new(Humanoid::new(HumanoidConfig::default())).unwrap();
+    let mut v4 = TaskEnv::on(HumanoidV4(Humanoid::new(HumanoidConfig::default())), Physics::Rapier).unwrap();
+    let mut v5 = TaskEnv::on(Humanoid::new(HumanoidConfig::default()), Physics::Rapier).unwrap();
     v4.reset(Some(5)).unwrap();
     v5.reset(Some(5)).unwrap();
     let a = vec![0.1; 17];
@@ -135,8 +135,8 @@ fn humanoid_v4_observation_is_v5_with_the_world_body_and_free_dofs() {
 /// and `info["reward_ctrl"]` holding the contact cost as Ant-v4 does.
 #[test]
 fn ant_v4_with_contact_forces() {
-    let mut env = TaskEnv::new(AntV4 { base: Ant::new(AntConfig::default()), use_contact_forces: true }).unwrap();
-    let mut v5 = TaskEnv::new(Ant::new(AntConfig::default())).unwrap();
+    let mut env = TaskEnv::on(AntV4 { base: Ant::new(AntConfig::default()), use_contact_forces: true }, Physics::Rapier).unwrap();
+    let mut v5 = TaskEnv::on(Ant::new(AntConfig::default()), Physics::Rapier).unwrap();
     env.reset(Some(2)).unwrap();
     v5.reset(Some(2)).unwrap();
     let a = vec![0.3; 8];

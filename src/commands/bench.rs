@@ -102,8 +102,8 @@ fn bench_sim(env: &str, steps: usize) -> Result<()> {
     let model = sim::model::Model::builtin(task)?;
     let ranges: Vec<[f64; 2]> = model.companion.actuator.iter().map(|a| a.ctrlrange).collect();
     let frame_skip = model.companion.model.frame_skip;
-    let mut world = sim::physics::World::for_model(model)?;
-    let (qpos0, qvel0) = (world.qpos(), world.qvel());
+    let mut world = sim::physics::World::new(model, sim::Physics::default())?;
+    let (qpos0, qvel0) = (world.qpos().to_vec(), world.qvel().to_vec());
     let mut rng = seeded(0);
     let start = Instant::now();
     let mut done = 0;

@@ -28,7 +28,7 @@ struct Request {
 /// Runs the loop until standard input closes.
 pub fn run(env: &str) -> Result<()> {
     let spec = TaskSpec::parse(env)?;
-    let mut env = sim::tasks::make_task(spec)?;
+    let mut env = sim::tasks::make_task(spec, sim::Physics::default())?;
     let stdin = std::io::stdin();
     let mut out = std::io::stdout().lock();
     for (i, line) in stdin.lock().lines().enumerate() {

@@ -49,11 +49,12 @@ pub struct ModelOptions {
     pub frame_skip: usize,
     /// Gravity (m/s²).
     pub gravity: [f64; 3],
-    /// MuJoCo's integrator (for reference).
-    pub integrator: String,
-    /// MuJoCo's constraint solver (for reference).
-    pub solver: String,
-    /// MuJoCo's solver iterations (for reference).
+    /// MuJoCo's integrator.
+    pub integrator: Integrator,
+    /// MuJoCo's constraint solver (the native backend converges Newton instead: the problem is
+    /// convex, so every converged solver gives the same forces).
+    pub solver: Solver,
+    /// MuJoCo's solver iterations.
     pub iterations: usize,
     /// Whether the root is a free joint (Ant, Humanoid).
     pub free_root: bool,
@@ -65,6 +66,111 @@ pub struct ModelOptions {
     pub nu: usize,
     /// Total mass (kg).
     pub total_mass: f64,
+    /// Solver tolerance (MuJoCo's `opt.tolerance`).
+    pub tolerance: f64,
+    /// Line-search tolerance (`opt.ls_tolerance`).
+    pub ls_tolerance: f64,
+    /// Line-search iterations (`opt.ls_iterations`).
+    pub ls_iterations: usize,
+    /// Ratio of frictional to normal constraint impedance (`opt.impratio`).
+    pub impratio: f64,
+    /// Friction cone.
+    pub cone: Cone,
+    /// No-slip iterations (`opt.noslip_iterations`; the native backend supports 0 only).
+    pub noslip_iterations: usize,
+    /// MuJoCo's disable flags that are set (lower case, without `mjDSBL_`).
+    pub disabled: Vec<String>,
+    /// MuJoCo's enable flags that are set (lower case, without `mjENBL_`).
+    pub enabled: Vec<String>,
+    /// Physics options that are not zero among wind, density, viscosity and o_margin.
+    pub nonzero_options: Vec<String>,
+    /// Tendons, each checked by the converter to have no effect on the dynamics.
+    pub passive_tendons: usize,
+    /// Equality constraints.
+    pub equalities: usize,
+}
+
+/// MuJoCo's integrators.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+pub enum Integrator {
+    /// Semi-implicit Euler with implicit joint damping.
+    Euler,
+    /// Fourth-order Runge–Kutta.
+    RK4,
+    /// Implicit in velocity.
+    #[serde(rename = "implicit")]
+    Implicit,
+    /// Implicit in velocity, without the Coriolis derivatives.
+    #[serde(rename = "implicitfast")]
+    ImplicitFast,
+}
+
+/// MuJoCo's constraint solvers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+pub enum Solver {
+    /// Projected Gauss–Seidel on the dual.
+    PGS,
+    /// Conjugate gradient on the reduced primal.
+    CG,
+    /// Newton on the reduced primal.
+    Newton,
+}
+
+/// MuJoCo's friction cones.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Cone {
+    /// Pyramidal: 2(condim − 1) edges with non-negative forces.
+    Pyramidal,
+    /// Elliptic.
+    Elliptic,
+}
+
+/// MuJoCo's joint types.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JointType {
+    /// Six dofs: position (3) and a quaternion (4) in `qpos`; world linear and body angular velocity.
+    Free,
+    /// Three rotational dofs and a quaternion.
+    Ball,
+    /// One translational dof.
+    Slide,
+    /// One rotational dof.
+    Hinge,
+}
+
+impl JointType {
+    /// Entries in `qpos`.
+    pub fn nq(self) -> usize {
+        match self {
+            JointType::Free => 7,
+            JointType::Ball => 4,
+            JointType::Slide | JointType::Hinge => 1,
+        }
+    }
+    /// Entries in `qvel`.
+    pub fn nv(self) -> usize {
+        match self {
+            JointType::Free => 6,
+            JointType::Ball => 3,
+            JointType::Slide | JointType::Hinge => 1,
+        }
+    }
+}
+
+/// MuJoCo's geom types that the models use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GeomType {
+    /// An infinite plane (its z axis is the normal); `size` only sets how it is drawn.
+    Plane,
+    /// `size[0]` is the radius.
+    Sphere,
+    /// `size[0]` is the radius, `size[1]` the half-length along the geom's z axis.
+    Capsule,
+    /// `size` holds the half-sizes.
+    Box,
 }
 
 /// A MuJoCo body.
@@ -81,6 +187,16 @@ pub struct BodyInfo {
     pub body_origin: [f64; 3],
     /// Mass (kg).
     pub mass: f64,
+    /// Position of the body frame in the parent body's frame (MuJoCo's `body_pos`).
+    pub pos: [f64; 3],
+    /// Orientation in the parent body's frame, w-x-y-z (`body_quat`).
+    pub quat: [f64; 4],
+    /// Centre of mass in the body frame (`body_ipos`).
+    pub ipos: [f64; 3],
+    /// Principal axes of inertia in the body frame (`body_iquat`).
+    pub iquat: [f64; 4],
+    /// Principal moments of inertia about the centre of mass (`body_inertia`).
+    pub inertia: [f64; 3],
 }
 
 /// A MuJoCo joint.
@@ -89,9 +205,9 @@ pub struct BodyInfo {
 pub struct JointInfo {
     /// Joint name (also the URDF joint's).
     pub name: String,
-    /// `free`, `slide` or `hinge`.
+    /// The joint type.
     #[serde(rename = "type")]
-    pub kind: String,
+    pub kind: JointType,
     /// The body it moves.
     pub body: String,
     /// Index in `qpos`.
@@ -118,12 +234,16 @@ pub struct JointInfo {
     pub stiffness: f64,
     /// Spring rest position in `qpos` units.
     pub springref: Vec<f64>,
-    /// Limit softness (reference only).
+    /// Limit softness (`jnt_solref`: time constant and damping ratio, or their negated direct form).
     pub solref_limit: Vec<f64>,
-    /// Limit impedance (reference only).
+    /// Limit impedance (`jnt_solimp`: d0, dwidth, width, midpoint, power).
     pub solimp_limit: Vec<f64>,
-    /// Limit margin.
+    /// Limit margin: the limit engages this far inside the range.
     pub margin: f64,
+    /// Friction-loss softness of the joint's dofs (`dof_solref`).
+    pub solref_friction: Vec<f64>,
+    /// Friction-loss impedance of the joint's dofs (`dof_solimp`).
+    pub solimp_friction: Vec<f64>,
 }
 
 /// A MuJoCo motor actuator.
@@ -150,9 +270,9 @@ pub struct GeomInfo {
     pub name: String,
     /// The body it belongs to.
     pub body: String,
-    /// `plane`, `sphere`, `capsule` or `box`.
+    /// The geom type.
     #[serde(rename = "type")]
-    pub kind: String,
+    pub kind: GeomType,
     /// MuJoCo size parameters.
     pub size: [f64; 3],
     /// Position in the body frame.
@@ -169,10 +289,16 @@ pub struct GeomInfo {
     pub condim: u32,
     /// Contact margin.
     pub margin: f64,
-    /// Contact softness (reference only).
+    /// Contact softness (`geom_solref`).
     pub solref: Vec<f64>,
-    /// Contact impedance (reference only).
+    /// Contact impedance (`geom_solimp`).
     pub solimp: Vec<f64>,
+    /// Extra detection distance: contacts are found within `margin + gap` but act only within `margin` (`geom_gap`).
+    pub gap: f64,
+    /// Contact priority: the higher geom's parameters win (`geom_priority`).
+    pub priority: i32,
+    /// Weight of this geom's solref/solimp when two geoms' are mixed (`geom_solmix`).
+    pub solmix: f64,
 }
 
 /// A MuJoCo site.
@@ -250,7 +376,7 @@ impl Model {
         let bad = |reason: String| Err(Error::Model { what: what.to_string(), reason });
         let c = &self.companion;
         for j in &c.joint {
-            if j.kind != "free" && !self.urdf.joints.iter().any(|u| u.name == j.name) {
+            if j.kind != JointType::Free && !self.urdf.joints.iter().any(|u| u.name == j.name) {
                 return bad(format!("joint `{}` of the companion file is not in the URDF", j.name));
             }
         }

@@ -1,11 +1,13 @@
-//! Physics: the [`World`] (one Rapier multibody per model, MuJoCo's state layout) and the
-//! derived quantities the tasks read (body frames, centres of mass, `cinert`, `cvel`, sites).
+//! Physics: one [`World`] interface over two backends, with MuJoCo's state layout and derived
+//! quantities (body frames, centres of mass, `cinert`, `cvel`, `cfrc_ext`, sites).
+//!
+//! - [`native`]: MuJoCo's own formulation in f64, the default ([`Physics::Native`]).
+//! - [`rapier`]: Rapier multibodies in f32 ([`Physics::Rapier`]).
 
-mod constraint_force;
-mod contact_forces;
-mod joint_chains;
-mod kinematics;
-mod limits;
+pub mod native;
+pub mod rapier;
 mod world;
 
-pub use world::{PhysicsSettings, World};
+pub use native::NativeWorld;
+pub use rapier::{RapierSettings, RapierWorld};
+pub use world::{Physics, World};

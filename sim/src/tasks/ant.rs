@@ -63,7 +63,7 @@ impl Ant {
     pub fn is_healthy(&self, world: &World) -> bool {
         let (q, v) = (world.qpos(), world.qvel());
         let (lo, hi) = self.cfg.healthy_z_range;
-        q.iter().chain(&v).all(|x| x.is_finite()) && lo <= q[2] && q[2] <= hi
+        q.iter().chain(v).all(|x| x.is_finite()) && lo <= q[2] && q[2] <= hi
     }
 
     /// `clip(cfrc_ext, contact_force_range)` of all 14 bodies (the world's first), flattened.
@@ -83,7 +83,7 @@ impl Task for Ant {
     fn observe(&self, world: &World) -> Vec<f64> {
         let skip = if self.cfg.exclude_current_positions_from_observation { 2 } else { 0 };
         let (q, v) = (world.qpos(), world.qvel());
-        let mut obs: Vec<f64> = q[skip..].iter().chain(&v).copied().collect();
+        let mut obs: Vec<f64> = q[skip..].iter().chain(v).copied().collect();
         if self.cfg.include_cfrc_ext_in_observation {
             obs.extend_from_slice(&self.clipped_contact_forces(world)[6..]); // bodies 1..14
         }

@@ -47,7 +47,7 @@ impl Task for HalfCheetah {
     fn observe(&self, world: &World) -> Vec<f64> {
         let skip = usize::from(self.cfg.exclude_current_positions_from_observation);
         let (q, v) = (world.qpos(), world.qvel());
-        q[skip..].iter().chain(&v).copied().collect() // velocities are not clipped
+        q[skip..].iter().chain(v).copied().collect() // velocities are not clipped
     }
     fn position(&self, world: &World) -> [f64; 2] {
         [world.qpos()[0], 0.0]

@@ -60,7 +60,7 @@ impl Hopper {
     pub fn is_healthy(&self, world: &World) -> bool {
         let (q, v) = (world.qpos(), world.qvel());
         let inside = |x: f64, r: (f64, f64)| r.0 < x && x < r.1;
-        q[2..].iter().chain(&v).all(|&x| inside(x, self.cfg.healthy_state_range))
+        q[2..].iter().chain(v).all(|&x| inside(x, self.cfg.healthy_state_range))
             && inside(q[1], self.cfg.healthy_z_range)
             && inside(q[2], self.cfg.healthy_angle_range)
     }

@@ -89,7 +89,7 @@ impl Task for Humanoid {
     fn observe(&self, world: &World) -> Vec<f64> {
         let skip = if self.cfg.exclude_current_positions_from_observation { 2 } else { 0 };
         let (q, v) = (world.qpos(), world.qvel());
-        let mut obs: Vec<f64> = q[skip..].iter().chain(&v).copied().collect();
+        let mut obs: Vec<f64> = q[skip..].iter().chain(v).copied().collect();
         obs.extend(world.cinert()[1..].iter().flatten());
         obs.extend(world.cvel()[1..].iter().flatten());
         obs.extend_from_slice(&world.qfrc_actuator()[6..]);

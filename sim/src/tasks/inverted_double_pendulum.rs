@@ -47,8 +47,8 @@ impl Task for InvertedDoublePendulum {
     fn observe(&self, world: &World) -> Vec<f64> {
         let (q, v) = (world.qpos(), world.qvel());
         let mut obs = vec![q[0], q[1].sin(), q[2].sin(), q[1].cos(), q[2].cos()];
-        obs.extend(clip(&v, -10.0, 10.0));
-        obs.push(world.root_slide_constraint_force().clamp(-10.0, 10.0));
+        obs.extend(clip(v, -10.0, 10.0));
+        obs.push(world.qfrc_constraint()[0].clamp(-10.0, 10.0));
         obs
     }
     fn position(&self, _world: &World) -> [f64; 2] {

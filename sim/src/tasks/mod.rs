@@ -22,7 +22,7 @@ pub use walker2d::{Walker2d, Walker2dConfig};
 use crate::env::{check_action, Env, Info, Step};
 use crate::error::{Error, Result};
 use crate::model::Model;
-use crate::physics::World;
+use crate::physics::{Physics, World};
 use crate::task_id::{GymVersion, TaskId, TaskSpec};
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
@@ -89,15 +89,20 @@ pub struct TaskEnv<T: Task> {
 }
 
 impl<T: Task> TaskEnv<T> {
-    /// The task on its embedded model.
+    /// The task on its embedded model and the default physics backend.
     pub fn new(task: T) -> Result<Self> {
-        let model = task.model()?;
-        Self::with_model(task, model)
+        Self::on(task, Physics::default())
     }
 
-    /// The task on another model file (same layout expected).
-    pub fn with_model(task: T, model: Model) -> Result<Self> {
-        let world = World::for_model(model)?;
+    /// The task on its embedded model and `physics`.
+    pub fn on(task: T, physics: Physics) -> Result<Self> {
+        let model = task.model()?;
+        Self::with_model(task, model, physics)
+    }
+
+    /// The task on another model file (same layout expected) and `physics`.
+    pub fn with_model(task: T, model: Model, physics: Physics) -> Result<Self> {
+        let world = World::new(model, physics)?;
         let c = &world.model().companion;
         let low = c.actuator.iter().map(|a| a.ctrlrange[0]).collect();
         let high = c.actuator.iter().map(|a| a.ctrlrange[1]).collect();
@@ -216,31 +221,31 @@ impl<T: Task> WorldEnv for TaskEnv<T> {
     }
 }
 
-/// The task with default options, unwrapped (no time limit).
-pub fn make_task(spec: TaskSpec) -> Result<Box<dyn WorldEnv>> {
+/// The task with default options on `physics`, unwrapped (no time limit).
+pub fn make_task(spec: TaskSpec, physics: Physics) -> Result<Box<dyn WorldEnv>> {
     if spec.version == GymVersion::V4 {
-        return make_task_v4(spec.task);
+        return make_task_v4(spec.task, physics);
     }
     Ok(match spec.task {
-        TaskId::Hopper => Box::new(TaskEnv::new(Hopper::new(HopperConfig::default()))?),
-        TaskId::Walker2d => Box::new(TaskEnv::new(Walker2d::new(Walker2dConfig::default()))?),
-        TaskId::HalfCheetah => Box::new(TaskEnv::new(HalfCheetah::new(HalfCheetahConfig::default()))?),
-        TaskId::Ant => Box::new(TaskEnv::new(Ant::new(AntConfig::default()))?),
-        TaskId::Humanoid => Box::new(TaskEnv::new(Humanoid::new(HumanoidConfig::default()))?),
-        TaskId::InvertedDoublePendulum => Box::new(TaskEnv::new(InvertedDoublePendulum::new(InvertedDoublePendulumConfig::default()))?),
+        TaskId::Hopper => Box::new(TaskEnv::on(Hopper::new(HopperConfig::default()), physics)?),
+        TaskId::Walker2d => Box::new(TaskEnv::on(Walker2d::new(Walker2dConfig::default()), physics)?),
+        TaskId::HalfCheetah => Box::new(TaskEnv::on(HalfCheetah::new(HalfCheetahConfig::default()), physics)?),
+        TaskId::Ant => Box::new(TaskEnv::on(Ant::new(AntConfig::default()), physics)?),
+        TaskId::Humanoid => Box::new(TaskEnv::on(Humanoid::new(HumanoidConfig::default()), physics)?),
+        TaskId::InvertedDoublePendulum => Box::new(TaskEnv::on(InvertedDoublePendulum::new(InvertedDoublePendulumConfig::default()), physics)?),
     })
 }
 
 /// The v4 task with default options (Gymnasium's v4 defaults are v5's, and `use_contact_forces`
 /// off), unwrapped.
-fn make_task_v4(id: TaskId) -> Result<Box<dyn WorldEnv>> {
+fn make_task_v4(id: TaskId, physics: Physics) -> Result<Box<dyn WorldEnv>> {
     Ok(match id {
-        TaskId::Hopper => Box::new(TaskEnv::new(PlanarV4(Hopper::new(HopperConfig::default())))?),
-        TaskId::Walker2d => Box::new(TaskEnv::new(PlanarV4(Walker2d::new(Walker2dConfig::default())))?),
-        TaskId::HalfCheetah => Box::new(TaskEnv::new(HalfCheetahV4(HalfCheetah::new(HalfCheetahConfig::default())))?),
-        TaskId::Ant => Box::new(TaskEnv::new(AntV4 { base: Ant::new(AntConfig::default()), use_contact_forces: false })?),
-        TaskId::Humanoid => Box::new(TaskEnv::new(HumanoidV4(Humanoid::new(HumanoidConfig::default())))?),
-        TaskId::InvertedDoublePendulum => Box::new(TaskEnv::new(InvertedDoublePendulumV4(InvertedDoublePendulum::new(InvertedDoublePendulumConfig::default())))?),
+        TaskId::Hopper => Box::new(TaskEnv::on(PlanarV4(Hopper::new(HopperConfig::default())), physics)?),
+        TaskId::Walker2d => Box::new(TaskEnv::on(PlanarV4(Walker2d::new(Walker2dConfig::default())), physics)?),
+        TaskId::HalfCheetah => Box::new(TaskEnv::on(HalfCheetahV4(HalfCheetah::new(HalfCheetahConfig::default())), physics)?),
+        TaskId::Ant => Box::new(TaskEnv::on(AntV4 { base: Ant::new(AntConfig::default()), use_contact_forces: false }, physics)?),
+        TaskId::Humanoid => Box::new(TaskEnv::on(HumanoidV4(Humanoid::new(HumanoidConfig::default())), physics)?),
+        TaskId::InvertedDoublePendulum => Box::new(TaskEnv::on(InvertedDoublePendulumV4(InvertedDoublePendulum::new(InvertedDoublePendulumConfig::default())), physics)?),
     })
 }
 

@@ -150,7 +150,7 @@ impl Task for AntV4 {
     fn observe(&self, world: &World) -> Vec<f64> {
         let skip = if self.base.cfg.exclude_current_positions_from_observation { 2 } else { 0 };
         let (q, v) = (world.qpos(), world.qvel());
-        let mut obs: Vec<f64> = q[skip..].iter().chain(&v).copied().collect();
+        let mut obs: Vec<f64> = q[skip..].iter().chain(v).copied().collect();
         if self.use_contact_forces {
             obs.extend(self.base.clipped_contact_forces(world)); // all 14 bodies, the world's (0) too
         }
@@ -196,7 +196,7 @@ impl Task for HumanoidV4 {
     fn observe(&self, world: &World) -> Vec<f64> {
         let skip = if self.0.cfg.exclude_current_positions_from_observation { 2 } else { 0 };
         let (q, v) = (world.qpos(), world.qvel());
-        let mut obs: Vec<f64> = q[skip..].iter().chain(&v).copied().collect();
+        let mut obs: Vec<f64> = q[skip..].iter().chain(v).copied().collect();
         obs.extend(world.cinert().iter().flatten());
         obs.extend(world.cvel().iter().flatten());
         obs.extend_from_slice(&world.qfrc_actuator());

@@ -10,11 +10,60 @@ pub struct Golden {
     pub model: GoldenModel,
     pub states: Vec<GoldenState>,
     pub env_steps: Vec<GoldenEnvStep>,
+    pub episodes: Vec<GoldenEpisode>,
+    pub saturated: GoldenSaturated,
+}
+
+/// Episodes of Gymnasium's task from the reset of one seed.
+#[derive(Deserialize)]
+pub struct GoldenEpisode {
+    pub seed: u64,
+    pub reset_qpos: Vec<f64>,
+    pub reset_qvel: Vec<f64>,
+    pub reset_obs: Vec<f64>,
+    /// The zero-action episode (termination on).
+    pub zero_length: usize,
+    pub zero_return: f64,
+    /// A random-action rollout: per-step rewards with termination off where the task allows it.
+    pub random_actions: Vec<Vec<f64>>,
+    pub random_rewards: Vec<f64>,
+    /// The length of the terminating task's episode under those actions.
+    pub random_length: usize,
+}
+
+/// The lowest point of any floor-colliding geom (m) under 10 000 steps of saturated actions.
+#[derive(Deserialize)]
+pub struct GoldenSaturated {
+    pub plus: Option<f64>,
+    pub minus: Option<f64>,
+    pub alternating: Option<f64>,
+}
+
+/// One contact of MuJoCo's `d.contact`.
+#[derive(Deserialize)]
+pub struct GoldenContact {
+    pub geom: [usize; 2],
+    pub dist: f64,
+    pub pos: Vec<f64>,
+    pub frame: Vec<f64>,
+    pub includemargin: f64,
+    pub dim: usize,
+}
+
+/// Constraint rows by type.
+#[derive(Deserialize)]
+pub struct GoldenRows {
+    pub frictionloss: usize,
+    pub limit: usize,
+    pub contact: usize,
 }
 
 /// One step of Gymnasium's task, with the reference values recomputed at the recorded states.
 #[derive(Deserialize)]
 pub struct GoldenEnvStep {
+    pub returned_terminated: bool,
+    /// Gymnasium's `info` of the step (scalars, or lists for Humanoid's tendons).
+    pub returned_info: std::collections::BTreeMap<String, serde_json::Value>,
     pub seed: u64,
     pub t: usize,
     pub qpos_before: Vec<f64>,
@@ -32,6 +81,8 @@ pub struct GoldenEnvStep {
 
 #[derive(Deserialize)]
 pub struct GoldenModel {
+    pub body_invweight0: Vec<f64>,
+    pub dof_invweight0: Vec<f64>,
     pub nq: usize,
     pub nv: usize,
     pub nu: usize,
@@ -89,6 +140,12 @@ pub struct GoldenState {
     pub cvel: Vec<f64>,
     pub site_xpos: Vec<f64>,
     pub qfrc_actuator: Vec<f64>,
+    pub contacts: Vec<GoldenContact>,
+    pub rows: GoldenRows,
+    pub qacc: Vec<f64>,
+    pub qfrc_bias: Vec<f64>,
+    pub qfrc_constraint: Vec<f64>,
+    pub cfrc_ext: Vec<f64>,
     pub next_qpos: Vec<f64>,
     pub next_qvel: Vec<f64>,
 }
@@ -109,4 +166,18 @@ pub fn flat<const N: usize>(v: &[[f64; N]]) -> Vec<f64> {
 pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len(), "length mismatch");
     a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
+/// Euclidean norm.
+pub fn norm(v: impl Iterator<Item = f64>) -> f64 {
+    v.map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// The `p` quantile of `v` (sorted in place; NaN for no values).
+pub fn quantile(v: &mut [f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * p).round() as usize]
 }

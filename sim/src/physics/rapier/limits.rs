@@ -26,7 +26,7 @@ pub(crate) struct JointLimit {
 impl JointLimit {
     /// The limit of `joint`, if it has one (free joints have none).
     pub fn of(joint: &JointInfo) -> Option<Self> {
-        if !joint.limited || joint.kind == "free" {
+        if !joint.limited || joint.kind == crate::model::JointType::Free {
             return None;
         }
         Some(Self {
@@ -86,7 +86,7 @@ pub(crate) fn impedance(solimp: &[f64; 5], r: f64) -> f64 {
 
 /// Rapier's limit softness for `solref_limit = (τ, ζ)`: damping ratio ζ and natural frequency
 /// `scale / (2π τ ζ)` Hz (`scale` = 1 is MuJoCo's spring-damper taken literally; see
-/// [`super::PhysicsSettings::limit_frequency_scale`]).
+/// [`super::RapierSettings::limit_frequency_scale`]).
 pub(crate) fn limit_softness(solref: &[f64], scale: f64) -> Option<SpringCoefficients<f32>> {
     let (tau, zeta) = (*solref.first()?, *solref.get(1)?);
     let frequency = scale / (2.0 * std::f64::consts::PI * tau * zeta);

@@ -1,14 +1,14 @@
 //! Derived quantities in MuJoCo's definitions (TASKS.md §2), indexed like MuJoCo's arrays: entry 0
 //! is the world body (all zeros), then the bodies in MuJoCo's order.
 
-use super::world::World;
+use super::world::RapierWorld;
 use rapier3d::prelude::*;
 
 fn d3(v: Vector) -> [f64; 3] {
     [v.x as f64, v.y as f64, v.z as f64]
 }
 
-impl World {
+impl RapierWorld {
     fn body_count(&self) -> usize {
         self.bodies.len() + 1
     }
@@ -127,7 +127,7 @@ impl World {
         out
     }
 
-    /// World positions of the model's sites.
+    /// RapierWorld positions of the model's sites.
     pub fn site_xpos(&self) -> Vec<[f64; 3]> {
         let c = &self.model().companion;
         let xpos = self.xpos();
@@ -145,11 +145,11 @@ impl World {
     }
 }
 
-impl World {
+impl RapierWorld {
     /// The lowest point of any body geom that can touch the floor (m): how far the model sinks
     /// into the ground (geoms that MuJoCo's filter keeps off the floor may pass through it).
     pub fn lowest_geom_point(&self) -> f64 {
-        let floor = self.model().companion.geom.iter().find(|g| g.kind == "plane");
+        let floor = self.model().companion.geom.iter().find(|g| g.kind == crate::model::GeomType::Plane);
         let mut lowest = f64::INFINITY;
         for b in &self.bodies {
             for &ch in self.bodies_set()[b.handle].colliders() {
@@ -167,7 +167,7 @@ impl World {
     }
 }
 
-impl World {
+impl RapierWorld {
     /// Each body's mass, centre of mass in its link frame and inertia about it in body axes
     /// (row-major 3×3), as Rapier holds them.
     pub fn body_inertials(&self) -> Vec<(f64, [f64; 3], [f64; 9])> {

@@ -9,9 +9,9 @@
 //! substep), so, like MuJoCo, the force is reported only while the limit is engaged: the joint
 //! within its `margin` of an end of its range.
 
-use super::world::{JointKind, World};
+use super::world::{JointKind, RapierWorld};
 
-impl World {
+impl RapierWorld {
     /// The generalized momentum along joint 0 when it is a slide from the world: `(axis · P) +
     /// armature · q̇`. `None` for every other root (a planar root among them: it is one joint of
     /// three dofs, see `joint_chains.rs`).

@@ -1,11 +1,11 @@
 //! `cfrc_ext`: the external contact wrench on each body, from the contact impulses of the last
 //! Rapier step, expressed like MuJoCo's (torque then force, at the body's reference point `c`, world axes).
 
-use super::world::World;
+use super::world::RapierWorld;
 use rapier3d::prelude::*;
 use rapier3d::utils::OrthonormalBasis;
 
-impl World {
+impl RapierWorld {
     /// `cfrc_ext[b] = [torque about c (3), force (3)]` for every body (entry 0, the world, is zero).
     ///
     /// Forces are the last physics (sub)step's contact impulses divided by its length: normal and

@@ -1,0 +1,187 @@
+//! Constraint rows (MuJoCo's `mj_makeConstraint`, `mj_makeImpedance`, `mj_referenceConstraint`):
+//! for each row its Jacobian, distance and margin, then the impedance `d`, the regularisation
+//! `R = max(MIN_VAL, (1 − d)/d · Â)` and the reference acceleration `aref = −B·Jv − K·d·(pos − margin)`.
+//!
+//! Rows come in MuJoCo's order: friction loss (one per dof with `frictionloss > 0`), joint
+//! limits (per limited joint, the lower side then the upper, each while `dist < margin`), then
+//! contacts with `dist < margin` (condim 1: the normal; condim 3: the pyramid edges
+//! `n + μ t1, n − μ t1, n + μ t2, n − μ t2`, all with the contact's distance).
+//!
+//! `Â` approximates the row's inverse inertia from the constants at `qpos0`: `dof_invweight0` for
+//! friction loss and limits; for a contact `t` = the translational `body_invweight0` of both
+//! bodies, and on every pyramid edge `t (1 + μ²) · 2 μ² / impratio`.
+
+use super::data::{NativeData, RowKind, Rows};
+use super::kinematics::point_jacobian;
+use super::math::*;
+use super::model::NativeModel;
+
+/// MuJoCo's bounds on the impedance parameters (`mjMINIMP`, `mjMAXIMP`).
+const MIN_IMP: f64 = 0.0001;
+const MAX_IMP: f64 = 0.9999;
+
+impl Rows {
+    fn clear(&mut self) {
+        self.n = 0;
+        for v in [&mut self.jac, &mut self.pos, &mut self.margin, &mut self.frictionloss, &mut self.imp, &mut self.r, &mut self.d, &mut self.aref, &mut self.vel, &mut self.force] {
+            v.clear();
+        }
+        self.kind.clear();
+        self.id.clear();
+    }
+
+    /// Appends a row with a zero Jacobian; returns its index.
+    fn push(&mut self, nv: usize, kind: RowKind, id: usize, pos: f64, margin: f64, frictionloss: f64) -> usize {
+        self.kind.push(kind);
+        self.id.push(id);
+        self.jac.resize((self.n + 1) * nv, 0.0);
+        self.pos.push(pos);
+        self.margin.push(margin);
+        self.frictionloss.push(frictionloss);
+        self.n += 1;
+        self.n - 1
+    }
+}
+
+/// Builds the rows of the current state (after kinematics, `com_pos` and collision) and their
+/// impedance, regularisation and reference acceleration (needs `qvel`).
+pub(crate) fn make_rows(m: &NativeModel, d: &mut NativeData) {
+    let nv = m.nv;
+    d.rows.clear();
+    for i in 0..nv {
+        if m.dof_frictionloss[i] > 0.0 {
+            let r = d.rows.push(nv, RowKind::FrictionLoss, i, 0.0, 0.0, m.dof_frictionloss[i]);
+            d.rows.jac[r * nv + i] = 1.0;
+        }
+    }
+    for j in 0..m.jnt_type.len() {
+        if !m.jnt_limited[j] {
+            continue;
+        }
+        let q = d.qpos[m.jnt_qposadr[j]];
+        let [lo, hi] = m.jnt_range[j];
+        for (dist, sign) in [(q - lo, 1.0), (hi - q, -1.0)] {
+            if dist < m.jnt_margin[j] {
+                let r = d.rows.push(nv, RowKind::Limit, j, dist, m.jnt_margin[j], 0.0);
+                d.rows.jac[r * nv + m.jnt_dofadr[j]] = sign;
+            }
+        }
+    }
+    for k in 0..d.contacts.len() {
+        let con = d.contacts[k];
+        let pair = &m.pairs[con.pair];
+        d.contacts[k].efc_address = None;
+        if con.dist >= pair.margin {
+            continue;
+        }
+        // The relative velocity of the contact point: body 2's point Jacobian minus body 1's,
+        // turned into the contact frame (normal, tangent 1, tangent 2).
+        let (b1, b2) = (m.geom_body[con.geom[0]], m.geom_body[con.geom[1]]);
+        let (j1, j2) = d.jac_points.split_at_mut(3 * nv);
+        point_jacobian(m, &d.cdof, &d.subtree_com, b1, con.pos, j1);
+        point_jacobian(m, &d.cdof, &d.subtree_com, b2, con.pos, j2);
+        for (a, b) in j2.iter_mut().zip(j1.iter()) {
+            *a -= b;
+        }
+        let rel = &d.jac_points[3 * nv..];
+        let along = |axis: usize, i: usize| con.frame[3 * axis] * rel[i] + con.frame[3 * axis + 1] * rel[nv + i] + con.frame[3 * axis + 2] * rel[2 * nv + i];
+        if (0..nv).all(|i| along(0, i) == 0.0 && (pair.condim == 1 || along(1, i) == 0.0 && along(2, i) == 0.0)) {
+            continue; // no dof moves the contact (MuJoCo skips such contacts too)
+        }
+        d.contacts[k].efc_address = Some(d.rows.n);
+        if pair.condim == 1 {
+            let r = d.rows.push(nv, RowKind::ContactFrictionless, k, con.dist, pair.margin, 0.0);
+            for i in 0..nv {
+                d.rows.jac[r * nv + i] = along(0, i);
+            }
+        } else {
+            for (t, mu) in [(1, pair.friction[0]), (2, pair.friction[1])] {
+                for sign in [1.0, -1.0] {
+                    let r = d.rows.push(nv, RowKind::ContactPyramidal, k, con.dist, pair.margin, 0.0);
+                    for i in 0..nv {
+                        d.rows.jac[r * nv + i] = along(0, i) + sign * mu * along(t, i);
+                    }
+                }
+            }
+        }
+    }
+    parameters(m, d);
+}
+
+/// MuJoCo's impedance `d(r)` of `solimp = (d0, dwidth, width, midpoint, power)` at
+/// `r = pos − margin`: `d0` at `r = 0`, rising to `dwidth` at `|r| ≥ width` along two power curves
+/// joined at the midpoint. The parameters are clamped to MuJoCo's bounds first.
+pub(crate) fn impedance(solimp: &[f64; 5], pos: f64, margin: f64) -> f64 {
+    let d0 = solimp[0].clamp(MIN_IMP, MAX_IMP);
+    let dw = solimp[1].clamp(MIN_IMP, MAX_IMP);
+    let width = solimp[2].max(0.0);
+    let mid = solimp[3].clamp(MIN_IMP, MAX_IMP);
+    let power = solimp[4].max(1.0);
+    if d0 == dw || width <= MIN_VAL {
+        return 0.5 * (d0 + dw);
+    }
+    let x = ((pos - margin) / width).abs();
+    if x >= 1.0 || x <= 0.0 {
+        return if x >= 1.0 { dw } else { d0 };
+    }
+    let pow = |a: f64, b: f64| if b == 1.0 { a } else if b == 2.0 { a * a } else { a.powf(b) };
+    let y = if power == 1.0 {
+        x
+    } else if x <= mid {
+        pow(x, power) / pow(mid, power - 1.0)
+    } else {
+        1.0 - pow(1.0 - x, power) / pow(1.0 - mid, power - 1.0)
+    };
+    d0 + y * (dw - d0)
+}
+
+/// Impedance, `R`, `D` and `aref` of every row.
+fn parameters(m: &NativeModel, d: &mut NativeData) {
+    let nv = m.nv;
+    let rows = &mut d.rows;
+    for r in 0..rows.n {
+        let id = rows.id[r];
+        // Â, and for pyramid edges the factor 2μ²/impratio that MuJoCo applies after bounding R.
+        let (solref, solimp, inv_weight, edge_factor) = match rows.kind[r] {
+            RowKind::FrictionLoss => (m.dof_solref[id], m.dof_solimp[id], m.dof_invweight0[id], 1.0),
+            RowKind::Limit => (m.jnt_solref[id], m.jnt_solimp[id], m.dof_invweight0[m.jnt_dofadr[id]], 1.0),
+            RowKind::ContactFrictionless | RowKind::ContactPyramidal => {
+                let con = &d.contacts[id];
+                let pair = &m.pairs[con.pair];
+                let t = m.body_invweight0[m.geom_body[con.geom[0]]][0] + m.body_invweight0[m.geom_body[con.geom[1]]][0];
+                if rows.kind[r] == RowKind::ContactFrictionless {
+                    (pair.solref, pair.solimp, t, 1.0)
+                } else {
+                    let mu = pair.friction[0];
+                    (pair.solref, pair.solimp, t * (1.0 + mu * mu), 2.0 * mu * mu / m.impratio.max(MIN_VAL))
+                }
+            }
+        };
+        // Time constant at least two steps (MuJoCo's refsafe) in the standard form.
+        let mut solref = solref;
+        if (solref[0] > 0.0) != (solref[1] > 0.0) {
+            solref = [0.02, 1.0]; // MuJoCo replaces a mixed-form solref by its default
+        }
+        if m.refsafe && solref[0] > 0.0 {
+            solref[0] = solref[0].max(2.0 * m.timestep);
+        }
+        let imp = impedance(&solimp, rows.pos[r], rows.margin[r]);
+        let dw = solimp[1].clamp(MIN_IMP, MAX_IMP);
+        let stiffness = if rows.kind[r] == RowKind::FrictionLoss {
+            0.0
+        } else if solref[0] > 0.0 {
+            1.0 / (dw * dw * solref[0] * solref[0] * solref[1] * solref[1]).max(MIN_VAL)
+        } else {
+            -solref[0] / (dw * dw).max(MIN_VAL)
+        };
+        let damping = if solref[1] > 0.0 { 2.0 / (dw * solref[0]).max(MIN_VAL) } else { -solref[1] / dw.max(MIN_VAL) };
+        let vel: f64 = (0..nv).map(|i| rows.jac[r * nv + i] * d.qvel[i]).sum();
+        let reg = ((1.0 - imp) * inv_weight / imp).max(MIN_VAL) * edge_factor;
+        rows.imp.push(imp);
+        rows.r.push(reg);
+        rows.d.push(1.0 / reg);
+        rows.vel.push(vel);
+        rows.aref.push(-damping * vel - stiffness * imp * (rows.pos[r] - rows.margin[r]));
+        rows.force.push(0.0);
+    }
+}

@@ -1,0 +1,77 @@
+//! MuJoCo's `body_invweight0` and `dof_invweight0`: diagonal approximations of the inverse
+//! inertia seen by a constraint, computed once at `qpos0` (MuJoCo's `mj_setConst`), and the mean
+//! inertia that scales the solver's tolerance.
+//!
+//! For a body with `J` the Jacobian of its centre of mass (translation rows `Jp`, rotation rows
+//! `Jr`): `[tr(Jp M⁻¹ Jpᵀ)/3, tr(Jr M⁻¹ Jrᵀ)/3]`, zero for bodies welded to the world. For a dof:
+//! `(M⁻¹)ᵢᵢ` of a slide or hinge; a free joint's three translations share the mean of their
+//! diagonal block, and so do its three rotations.
+
+use super::data::NativeData;
+use super::kinematics::{com_pos, kinematics, point_jacobian};
+use super::mass_matrix::{composite_rigid_body, factor, solve};
+use super::model::NativeModel;
+use crate::model::JointType;
+
+/// Fills `m.body_invweight0`, `m.dof_invweight0` and `m.mean_inertia`.
+pub(crate) fn set_invweight0(m: &mut NativeModel) {
+    let nv = m.nv;
+    let mut d = NativeData::new(m);
+    kinematics(m, &mut d);
+    com_pos(m, &mut d);
+    composite_rigid_body(m, &mut d);
+    m.mean_inertia = if nv == 0 { 1.0 } else { (0..nv).map(|i| d.qm[i * nv + i]).sum::<f64>() / nv as f64 };
+    let mut ld = d.qm.clone();
+    factor(m, &mut ld);
+    let mut column = vec![0.0; nv];
+    // (J M⁻¹ Jᵀ)ₖₖ for the rows of `jac` (k × nv).
+    let diag_of = |rows: &[f64], k: usize, column: &mut Vec<f64>| -> Vec<f64> {
+        (0..k)
+            .map(|r| {
+                let row = &rows[r * nv..(r + 1) * nv];
+                column.copy_from_slice(row);
+                solve(m, &ld, column);
+                row.iter().zip(column.iter()).map(|(a, b)| a * b).sum()
+            })
+            .collect()
+    };
+    let mut body = vec![[0.0; 2]; m.nbody];
+    let mut jac = vec![0.0; 6 * nv];
+    for b in 1..m.nbody {
+        if m.body_dof_count[m.body_weld[b]] == 0 {
+            continue;
+        }
+        point_jacobian(m, &d.cdof, &d.subtree_com, b, d.xipos[b], &mut jac[..3 * nv]);
+        jac[3 * nv..].fill(0.0);
+        let mut dof = m.body_last_dof[b];
+        while let Some(i) = dof {
+            for k in 0..3 {
+                jac[(3 + k) * nv + i] = d.cdof[i][k];
+            }
+            dof = m.dof_parent[i];
+        }
+        let a = diag_of(&jac, 6, &mut column);
+        body[b] = [(a[0] + a[1] + a[2]) / 3.0, (a[3] + a[4] + a[5]) / 3.0];
+    }
+    let mut dofs = vec![0.0; nv];
+    for j in 0..m.jnt_type.len() {
+        let start = m.jnt_dofadr[j];
+        let count = m.jnt_type[j].nv();
+        let mut unit = vec![0.0; count * nv];
+        for k in 0..count {
+            unit[k * nv + start + k] = 1.0;
+        }
+        let a = diag_of(&unit, count, &mut column);
+        match m.jnt_type[j] {
+            JointType::Free => {
+                let (t, r) = ((a[0] + a[1] + a[2]) / 3.0, (a[3] + a[4] + a[5]) / 3.0);
+                dofs[start..start + 3].fill(t);
+                dofs[start + 3..start + 6].fill(r);
+            }
+            JointType::Ball => dofs[start..start + 3].fill((a[0] + a[1] + a[2]) / 3.0),
+            JointType::Slide | JointType::Hinge => dofs[start] = a[0],
+        }
+    }
+    m.body_invweight0 = body;
+    m.dof_invweight0 = dofs;
+}

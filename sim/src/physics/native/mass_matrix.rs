@@ -1,0 +1,100 @@
+//! The joint-space mass matrix by the composite-rigid-body algorithm (MuJoCo's `mj_crb`), its
+//! factorisation `M = Lᵀ D L` along the dof tree (`mj_factorM`), and solves with it.
+//!
+//! `M[i][j] = cdof_iᵀ · CRB(body_i) · cdof_j` for `j` an ancestor dof of `i` (and 0 otherwise),
+//! where `CRB(b)` is the spatial inertia of everything at or below body `b`; armature is added on
+//! the diagonal. Because `L` has the sparsity of the dof tree (row `i` is non-zero only at `i`'s
+//! ancestors), factorising and solving cost `O(nv · depth)`, not `O(nv³)`.
+//! Matrices are dense `nv × nv` row-major; only the lower triangle is read.
+
+use super::data::NativeData;
+use super::math::{dot6, inertia_mul};
+use super::model::NativeModel;
+
+/// `M` into `d.qm`, from `d.cinert` and `d.cdof`.
+pub(crate) fn composite_rigid_body(m: &NativeModel, d: &mut NativeData) {
+    let nv = m.nv;
+    for b in 0..m.nbody {
+        d.crb[b] = d.cinert[b];
+    }
+    for b in (1..m.nbody).rev() {
+        let p = m.body_parent[b];
+        if p != 0 {
+            let child = d.crb[b];
+            for (acc, c) in d.crb[p].iter_mut().zip(child) {
+                *acc += c;
+            }
+        }
+    }
+    d.qm.fill(0.0);
+    for i in 0..nv {
+        let force = inertia_mul(&d.crb[m.dof_body[i]], &d.cdof[i]);
+        d.qm[i * nv + i] = dot6(&d.cdof[i], &force) + m.dof_armature[i];
+        let mut j = m.dof_parent[i];
+        while let Some(k) = j {
+            d.qm[i * nv + k] = dot6(&d.cdof[k], &force);
+            j = m.dof_parent[k];
+        }
+    }
+}
+
+/// Factorises the matrix `a` (lower triangle, tree sparsity) in place into `Lᵀ D L`: `D` on the
+/// diagonal, the unit lower `L` below it.
+pub(crate) fn factor(m: &NativeModel, a: &mut [f64]) {
+    let nv = m.nv;
+    for k in (0..nv).rev() {
+        let dk = a[k * nv + k];
+        let mut i = m.dof_parent[k];
+        while let Some(ii) = i {
+            let scale = a[k * nv + ii] / dk;
+            let mut j = Some(ii);
+            while let Some(jj) = j {
+                a[ii * nv + jj] -= scale * a[k * nv + jj];
+                j = m.dof_parent[jj];
+            }
+            a[k * nv + ii] = scale;
+            i = m.dof_parent[ii];
+        }
+    }
+}
+
+/// Solves `(Lᵀ D L) x = x` in place with the factor from [`factor`].
+pub(crate) fn solve(m: &NativeModel, ld: &[f64], x: &mut [f64]) {
+    let nv = m.nv;
+    // Lᵀ z = b, from the leaves up.
+    for k in (0..nv).rev() {
+        let mut i = m.dof_parent[k];
+        while let Some(ii) = i {
+            x[ii] -= ld[k * nv + ii] * x[k];
+            i = m.dof_parent[ii];
+        }
+    }
+    for k in 0..nv {
+        x[k] /= ld[k * nv + k];
+    }
+    // L x = z, from the root down.
+    for k in 0..nv {
+        let mut i = m.dof_parent[k];
+        while let Some(ii) = i {
+            x[k] -= ld[k * nv + ii] * x[ii];
+            i = m.dof_parent[ii];
+        }
+    }
+}
+
+/// `y = M x` with `M`'s lower triangle (tree sparsity) in `qm`.
+pub(crate) fn mul(m: &NativeModel, qm: &[f64], x: &[f64], y: &mut [f64]) {
+    let nv = m.nv;
+    for i in 0..nv {
+        y[i] = qm[i * nv + i] * x[i];
+    }
+    for i in 0..nv {
+        let mut j = m.dof_parent[i];
+        while let Some(k) = j {
+            let a = qm[i * nv + k];
+            y[i] += a * x[k];
+            y[k] += a * x[i];
+            j = m.dof_parent[k];
+        }
+    }
+}

@@ -1,0 +1,258 @@
+//! The native backend: MuJoCo's own formulation in `f64`, written from its documentation.
+//!
+//! One physics step is MuJoCo's `mj_step` for these models:
+//! 1. position: [`kinematics`], centre-of-mass quantities, the mass matrix and its factor
+//!    ([`mass_matrix`]), [`collision`], and the constraint rows ([`constraint`]);
+//! 2. velocity: body velocities, passive forces and the bias `c(q, v)` ([`dynamics`]);
+//! 3. actuation, `qacc_smooth = M⁻¹ (qfrc_passive − qfrc_bias + qfrc_actuator)`;
+//! 4. the convex constraint problem ([`solver`]), giving `qacc` and the constraint forces;
+//! 5. the [`integrator`]: Euler with implicit damping, or RK4 with a full pass per stage.
+//!
+//! The model constants come from [`model`] (with `invweight0` from [`invweight`]); all state
+//! lives in [`data`], sized once, so stepping never allocates.
+
+mod collision;
+mod constraint;
+mod data;
+mod dynamics;
+mod integrator;
+mod invweight;
+mod kinematics;
+mod mass_matrix;
+mod math;
+mod model;
+mod solver;
+
+use crate::error::{Error, Result};
+use crate::model::{Integrator, Model};
+use data::NativeData;
+use model::NativeModel;
+
+/// MuJoCo's bound for a sane state value (`mjMAXVAL`): beyond it the simulation has diverged.
+const MAX_VALUE: f64 = 1e10;
+
+/// A contact of the current state, for tests and diagnostics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactInfo {
+    /// The geoms (indices into the companion's geom list); the normal points from the first.
+    pub geom: [usize; 2],
+    /// Signed distance between the surfaces (m).
+    pub dist: f64,
+    /// The midpoint between the surfaces.
+    pub pos: [f64; 3],
+    /// Rows: normal, first tangent, second tangent.
+    pub frame: [f64; 9],
+    /// The distance below which the contact acts (the sum of the geoms' margins).
+    pub includemargin: f64,
+    /// Contact dimensionality (1: frictionless, 3: sliding friction).
+    pub dim: usize,
+}
+
+/// Counts of constraint rows by kind.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RowCounts {
+    /// Dof friction-loss rows.
+    pub frictionloss: usize,
+    /// Joint-limit rows.
+    pub limit: usize,
+    /// Contact rows (normals and pyramid edges).
+    pub contact: usize,
+}
+
+/// A model simulated by MuJoCo's formulation.
+#[derive(Clone, Debug)]
+pub struct NativeWorld {
+    m: NativeModel,
+    d: NativeData,
+}
+
+impl NativeWorld {
+    /// Compiles `model`; a feature the backend does not implement is an error naming it.
+    pub fn new(model: &Model) -> Result<Self> {
+        let m = NativeModel::new(model)?;
+        let mut d = NativeData::new(&m);
+        forward(&m, &mut d);
+        Ok(Self { m, d })
+    }
+
+    /// Sets `qpos` and `qvel` exactly as given (an unnormalised quaternion stays so until the
+    /// next step, as in MuJoCo), clears the solver's warm start and the contact forces, and runs
+    /// one forward pass so that the derived quantities describe the new state.
+    pub fn set_state(&mut self, qpos: &[f64], qvel: &[f64]) {
+        self.d.qpos.copy_from_slice(qpos);
+        self.d.qvel.copy_from_slice(qvel);
+        self.d.qacc_warmstart.fill(0.0);
+        forward(&self.m, &mut self.d);
+        for w in self.d.cfrc_ext.iter_mut() {
+            *w = [0.0; 6];
+        }
+    }
+
+    /// Sets the controls (unclipped; the actuators clamp them to their ranges) and the actuator
+    /// force they give (MuJoCo would leave `qfrc_actuator` stale until the next forward pass).
+    pub fn set_ctrl(&mut self, ctrl: &[f64]) {
+        self.d.ctrl.copy_from_slice(ctrl);
+        dynamics::actuation(&self.m, &mut self.d);
+    }
+
+    /// One physics step (`mj_step`, then `mj_rnePostConstraint`'s contact forces). A state that
+    /// leaves MuJoCo's sane range (non-finite, or beyond 1e10) is an error naming the entry.
+    pub fn step(&mut self) -> Result<()> {
+        let (m, d) = (&self.m, &mut self.d);
+        forward(m, d);
+        match m.integrator {
+            Integrator::Euler => integrator::euler(m, d),
+            _ => integrator::runge_kutta(m, d, forward),
+        }
+        dynamics::contact_wrenches(m, d);
+        self.check()
+    }
+
+    fn check(&self) -> Result<()> {
+        for (what, v) in [("qpos", &self.d.qpos), ("qvel", &self.d.qvel), ("qacc", &self.d.qacc)] {
+            if let Some(i) = v.iter().position(|x| !(x.abs() <= MAX_VALUE)) {
+                return Err(Error::Diverged(format!("{}: {what}[{i}] = {} after a step (beyond MuJoCo's bound 1e10)", self.m.name, v[i])));
+            }
+        }
+        Ok(())
+    }
+
+    /// `qpos`.
+    pub fn qpos(&self) -> &[f64] {
+        &self.d.qpos
+    }
+    /// `qvel`.
+    pub fn qvel(&self) -> &[f64] {
+        &self.d.qvel
+    }
+    /// `qacc` of the last forward pass.
+    pub fn qacc(&self) -> &[f64] {
+        &self.d.qacc
+    }
+    /// The controls.
+    pub fn ctrl(&self) -> &[f64] {
+        &self.d.ctrl
+    }
+    /// Body frame origins (entry 0: the world).
+    pub fn xpos(&self) -> &[[f64; 3]] {
+        &self.d.xpos
+    }
+    /// Body orientations (w, x, y, z).
+    pub fn xquat(&self) -> &[[f64; 4]] {
+        &self.d.xquat
+    }
+    /// Body centres of mass.
+    pub fn xipos(&self) -> &[[f64; 3]] {
+        &self.d.xipos
+    }
+    /// Centre of mass of each body's subtree.
+    pub fn subtree_com(&self) -> &[[f64; 3]] {
+        &self.d.subtree_com
+    }
+    /// `cinert` (inertia about the tree's reference point, world axes).
+    pub fn cinert(&self) -> &[[f64; 10]] {
+        &self.d.cinert
+    }
+    /// `cvel` (`[ω; v]` at the reference point).
+    pub fn cvel(&self) -> &[[f64; 6]] {
+        &self.d.cvel
+    }
+    /// `cfrc_ext` (`[torque; force]` of the contacts at the reference point; zero after `set_state`).
+    pub fn cfrc_ext(&self) -> &[[f64; 6]] {
+        &self.d.cfrc_ext
+    }
+    /// `qfrc_actuator`.
+    pub fn qfrc_actuator(&self) -> &[f64] {
+        &self.d.qfrc_actuator
+    }
+    /// `qfrc_bias` = c(q, v).
+    pub fn qfrc_bias(&self) -> &[f64] {
+        &self.d.qfrc_bias
+    }
+    /// `qfrc_constraint` = Jᵀ f.
+    pub fn qfrc_constraint(&self) -> &[f64] {
+        &self.d.qfrc_constraint
+    }
+    /// Site positions.
+    pub fn site_xpos(&self) -> &[[f64; 3]] {
+        &self.d.site_xpos
+    }
+    /// Geom centres and orientations (row-major).
+    pub fn geom_frames(&self) -> (&[[f64; 3]], &[[f64; 9]]) {
+        (&self.d.geom_xpos, &self.d.geom_xmat)
+    }
+    /// `body_invweight0` ([translation, rotation] per body, entry 0 the world).
+    pub fn body_invweight0(&self) -> &[[f64; 2]] {
+        &self.m.body_invweight0
+    }
+    /// `dof_invweight0`.
+    pub fn dof_invweight0(&self) -> &[f64] {
+        &self.m.dof_invweight0
+    }
+    /// Newton iterations of the last solve.
+    pub fn solver_iterations(&self) -> usize {
+        self.d.solver.iterations
+    }
+
+    /// The contacts of the last forward pass.
+    pub fn contacts(&self) -> impl Iterator<Item = ContactInfo> + '_ {
+        self.d.contacts.iter().map(|c| {
+            let pair = &self.m.pairs[c.pair];
+            ContactInfo { geom: c.geom, dist: c.dist, pos: c.pos, frame: c.frame, includemargin: pair.margin, dim: pair.condim }
+        })
+    }
+
+    /// The constraint rows of the last forward pass, by kind.
+    pub fn row_counts(&self) -> RowCounts {
+        let mut c = RowCounts::default();
+        for k in &self.d.rows.kind[..self.d.rows.n] {
+            match k {
+                data::RowKind::FrictionLoss => c.frictionloss += 1,
+                data::RowKind::Limit => c.limit += 1,
+                _ => c.contact += 1,
+            }
+        }
+        c
+    }
+
+    /// The lowest point (z, m) of the geoms that can touch a plane, at the current `qpos`.
+    pub fn lowest_geom_point(&self) -> f64 {
+        let mut scratch = self.d.clone();
+        kinematics::kinematics(&self.m, &mut scratch);
+        let mut low = f64::INFINITY;
+        for g in 0..self.m.geom_type.len() {
+            if !self.m.geom_touches_plane[g] {
+                continue;
+            }
+            let (c, r) = (scratch.geom_xpos[g], scratch.geom_xmat[g]);
+            let size = self.m.geom_size[g];
+            let z = match self.m.geom_type[g] {
+                crate::model::GeomType::Capsule => c[2] - r[8].abs() * size[1] - size[0],
+                _ => c[2] - size[0],
+            };
+            low = low.min(z);
+        }
+        low
+    }
+}
+
+/// MuJoCo's `mj_forward` for these models: everything from `qpos`, `qvel` and `ctrl` to `qacc`.
+fn forward(m: &NativeModel, d: &mut NativeData) {
+    kinematics::kinematics(m, d);
+    kinematics::com_pos(m, d);
+    mass_matrix::composite_rigid_body(m, d);
+    d.qld.copy_from_slice(&d.qm);
+    mass_matrix::factor(m, &mut d.qld);
+    collision::collide(m, d);
+    constraint::make_rows(m, d);
+    dynamics::com_vel(m, d);
+    dynamics::passive(m, d);
+    dynamics::bias(m, d);
+    dynamics::actuation(m, d);
+    for i in 0..m.nv {
+        d.qfrc_smooth[i] = d.qfrc_passive[i] - d.qfrc_bias[i] + d.qfrc_actuator[i];
+    }
+    d.qacc_smooth.copy_from_slice(&d.qfrc_smooth);
+    mass_matrix::solve(m, &d.qld, &mut d.qacc_smooth);
+    solver::solve(m, d);
+}

@@ -1,0 +1,85 @@
+//! Native backend, check 2 of the physics issue: at every recorded state of
+//! `tests/golden/<task>.json` that is not grazing (no contact, MuJoCo's or ours, within 1e-9 m of
+//! the distance where it starts to act), the contacts equal MuJoCo's: the same count, and per geom
+//! pair the same distances, positions and frames to 1e-9; and the constraint rows have the same
+//! counts by type (limits, contacts). Regenerate the data: `python scripts/mujoco_reference.py`.
+
+mod common;
+
+use common::*;
+use sim::model::Model;
+use sim::physics::native::ContactInfo;
+use sim::physics::NativeWorld;
+use sim::TaskId;
+
+const TOL: f64 = 1e-9;
+const GRAZING: f64 = 1e-9;
+
+fn gap(a: &[f64], b: &[f64]) -> f64 {
+    max_abs_diff(a, b)
+}
+
+fn check(task: TaskId) {
+    let g = golden(task);
+    let mut world = NativeWorld::new(&Model::builtin(task).unwrap()).unwrap();
+    let (mut compared, mut grazing, mut contacts, mut worst) = (0, 0, 0, 0.0f64);
+    for s in &g.states {
+        let at = format!("{} seed {} t {}", task.name(), s.seed, s.t);
+        world.set_ctrl(&s.action);
+        world.set_state(&s.qpos, &s.qvel);
+        let ours: Vec<ContactInfo> = world.contacts().collect();
+        let near = |dist: f64, margin: f64| (dist - margin).abs() < GRAZING;
+        if ours.iter().any(|c| near(c.dist, c.includemargin)) || s.contacts.iter().any(|c| near(c.dist, c.includemargin)) {
+            grazing += 1;
+            continue;
+        }
+        compared += 1;
+        assert_eq!(ours.len(), s.contacts.len(), "{at}: {} contacts, MuJoCo {}", ours.len(), s.contacts.len());
+        let mut used = vec![false; ours.len()];
+        for theirs in &s.contacts {
+            // The closest unused contact of the same pair (a pair can have two).
+            let best = ours
+                .iter()
+                .enumerate()
+                .filter(|(k, c)| !used[*k] && c.geom == theirs.geom)
+                .min_by(|a, b| gap(&a.1.pos, &theirs.pos).total_cmp(&gap(&b.1.pos, &theirs.pos)))
+                .unwrap_or_else(|| panic!("{at}: MuJoCo's contact between geoms {:?} is missing", theirs.geom));
+            used[best.0] = true;
+            let c = best.1;
+            let e = [(c.dist - theirs.dist).abs(), gap(&c.pos, &theirs.pos), gap(&c.frame, &theirs.frame), (c.includemargin - theirs.includemargin).abs()];
+            assert!(e.iter().all(|x| *x <= TOL), "{at}: contact {:?} differs (dist, pos, frame, margin errors {e:?})\nours {c:?}\nMuJoCo dist {} pos {:?} frame {:?}", c.geom, theirs.dist, theirs.pos, theirs.frame);
+            assert_eq!(c.dim, theirs.dim, "{at}: contact {:?} dim", c.geom);
+            worst = e.iter().fold(worst, |a, b| a.max(*b));
+            contacts += 1;
+        }
+        let rows = world.row_counts();
+        assert_eq!((rows.frictionloss, rows.limit, rows.contact), (s.rows.frictionloss, s.rows.limit, s.rows.contact), "{at}: constraint rows (friction loss, limit, contact)");
+    }
+    println!("{}: {compared} states compared ({contacts} contacts, worst error {worst:.1e}), {grazing} grazing states skipped", task.name());
+    assert!(compared * 10 >= g.states.len() * 9, "{}: only {compared} of {} states compared", task.name(), g.states.len());
+}
+
+#[test]
+fn hopper() {
+    check(TaskId::Hopper);
+}
+#[test]
+fn walker2d() {
+    check(TaskId::Walker2d);
+}
+#[test]
+fn half_cheetah() {
+    check(TaskId::HalfCheetah);
+}
+#[test]
+fn ant() {
+    check(TaskId::Ant);
+}
+#[test]
+fn humanoid() {
+    check(TaskId::Humanoid);
+}
+#[test]
+fn inverted_double_pendulum() {
+    check(TaskId::InvertedDoublePendulum);
+}
