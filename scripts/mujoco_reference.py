@@ -26,7 +26,9 @@ For each of the six tasks, writes `tests/golden/<task>.json` with
     zero-action episode (length, return, with termination) and a random-action rollout (actions
     `default_rng(seed + 1000).uniform`, rounded to 6 significant digits before they are applied;
     up to 1000 steps with termination switched off where the task allows it; per-step rewards and
-    the step at which the terminating task would have ended);
+    the step at which the terminating task would have ended), and MuJoCo's own chaos floor on it:
+    with qpos moved by 1e-15·N(0, 1), how many steps the per-step rewards stay within 1e-6, and
+    the return then;
   * `saturated`: from the seed-0 reset state, 10 000 control steps each of all-+1, all-−1 and
     alternating (+1, −1 every step) actions with termination off, and the lowest point any
     floor-colliding geom reached (m, measured after every control step at the final state).
@@ -317,6 +319,27 @@ def random_rollout(task, seed):
     return actions, rewards, ended
 
 
+def chaos_floor(task, seed, actions, rewards):
+    """MuJoCo against itself: the same rollout from the reset state with qpos moved by 1e-15·N(0, 1).
+    Returns how many steps the per-step rewards stay within 1e-6 (relative to 1 + |r|) of the
+    unperturbed rollout's, and the perturbed rollout's return: how far round-off carries."""
+    env = gymnasium.make(GYM_IDS[task], **({"terminate_when_unhealthy": False} if healthy_flag(task) else {}))
+    env.reset(seed=seed)
+    u = env.unwrapped
+    qpos = u.data.qpos + 1e-15 * np.random.default_rng(seed + 2000).standard_normal(u.model.nq)
+    u.set_state(qpos, u.data.qvel.copy())
+    perturbed = []
+    for a in actions:
+        _, reward, terminated, truncated, _ = env.step(np.array(a))
+        perturbed.append(float(reward))
+        if terminated or truncated:
+            break
+    env.close()
+    ref = np.array(rewards[: len(perturbed)])
+    apart = np.abs(np.array(perturbed) - ref) > 1e-6 * (1 + np.abs(ref))
+    return (int(np.argmax(apart)) if apart.any() else len(perturbed)), float(sum(perturbed))
+
+
 def episodes(task):
     env = gymnasium.make(GYM_IDS[task])
     out = []
@@ -332,6 +355,7 @@ def episodes(task):
         rec["zero_length"], rec["zero_return"] = length, float(ret)
         actions, rewards, ended = random_rollout(task, seed)
         rec["random_actions"], rec["random_rewards"], rec["random_length"] = actions, rewards, ended
+        rec["chaos_horizon"], rec["chaos_return"] = chaos_floor(task, seed, actions, rewards)
         out.append(rec)
     env.close()
     return out

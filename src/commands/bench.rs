@@ -37,6 +37,9 @@ pub enum BenchCommand {
         /// Physics steps to time.
         #[arg(long, default_value_t = 20_000)]
         steps: usize,
+        /// Physics backend: native (MuJoCo's formulation) or rapier.
+        #[arg(long, default_value = "native")]
+        physics: sim::Physics,
     },
     /// Environment steps per second of a task (uniform random actions, reset on termination or
     /// truncation), one core.
@@ -47,6 +50,9 @@ pub enum BenchCommand {
         /// Environment steps to time.
         #[arg(long, default_value_t = 5_000)]
         steps: usize,
+        /// Physics backend: native (MuJoCo's formulation) or rapier.
+        #[arg(long, default_value = "native")]
+        physics: sim::Physics,
     },
 }
 
@@ -55,8 +61,8 @@ pub enum BenchCommand {
 pub fn run(cmd: BenchCommand) -> Result<()> {
     match cmd {
         BenchCommand::Update { algo, env, threads, updates } => bench_update(&algo, &env, threads, updates),
-        BenchCommand::Sim { env, steps } => bench_sim(&env, steps),
-        BenchCommand::Env { env, steps } => bench_env(&env, steps),
+        BenchCommand::Sim { env, steps, physics } => bench_sim(&env, steps, physics),
+        BenchCommand::Env { env, steps, physics } => bench_env(&env, steps, physics),
     }
 }
 
@@ -94,7 +100,7 @@ fn bench_update(algo: &str, env: &str, threads: usize, updates: usize) -> Result
     Ok(())
 }
 
-fn bench_sim(env: &str, steps: usize) -> Result<()> {
+fn bench_sim(env: &str, steps: usize, physics: sim::Physics) -> Result<()> {
     let task = TaskId::parse(env)?;
     if steps == 0 {
         bail!("--steps must be positive");
@@ -102,7 +108,7 @@ fn bench_sim(env: &str, steps: usize) -> Result<()> {
     let model = sim::model::Model::builtin(task)?;
     let ranges: Vec<[f64; 2]> = model.companion.actuator.iter().map(|a| a.ctrlrange).collect();
     let frame_skip = model.companion.model.frame_skip;
-    let mut world = sim::physics::World::new(model, sim::Physics::default())?;
+    let mut world = sim::physics::World::new(model, physics)?;
     let (qpos0, qvel0) = (world.qpos().to_vec(), world.qvel().to_vec());
     let mut rng = seeded(0);
     let start = Instant::now();
@@ -119,16 +125,16 @@ fn bench_sim(env: &str, steps: usize) -> Result<()> {
         }
     }
     let rate = done as f64 / start.elapsed().as_secs_f64();
-    println!("{}", serde_json::json!({ "task": task.name(), "steps_per_s": rate.round() }));
+    println!("{}", serde_json::json!({ "task": task.name(), "physics": physics.name(), "steps_per_s": rate.round() }));
     Ok(())
 }
 
-fn bench_env(env: &str, steps: usize) -> Result<()> {
+fn bench_env(env: &str, steps: usize, physics: sim::Physics) -> Result<()> {
     let task = TaskId::parse(env)?;
     if steps == 0 {
         bail!("--steps must be positive");
     }
-    let mut env = sim::make(task.name())?;
+    let mut env = sim::make_on(task.name(), physics)?;
     let (low, high) = (env.action_low(), env.action_high());
     let mut rng = seeded(0);
     env.reset(Some(0))?;
@@ -141,6 +147,6 @@ fn bench_env(env: &str, steps: usize) -> Result<()> {
         }
     }
     let rate = steps as f64 / start.elapsed().as_secs_f64();
-    println!("{}", serde_json::json!({ "task": task.name(), "env_steps_per_s": rate.round() }));
+    println!("{}", serde_json::json!({ "task": task.name(), "physics": physics.name(), "env_steps_per_s": rate.round() }));
     Ok(())
 }

@@ -1,6 +1,8 @@
 //! Golden data written by `scripts/mujoco_reference.py` (regenerate: `python scripts/mujoco_reference.py`).
 #![allow(dead_code)]
 
+pub mod envs;
+
 use serde::Deserialize;
 use sim::TaskId;
 
@@ -29,6 +31,10 @@ pub struct GoldenEpisode {
     pub random_rewards: Vec<f64>,
     /// The length of the terminating task's episode under those actions.
     pub random_length: usize,
+    /// MuJoCo against itself with qpos moved by 1e-15: steps the per-step rewards stay within
+    /// 1e-6, and the return of that rollout.
+    pub chaos_horizon: usize,
+    pub chaos_return: f64,
 }
 
 /// The lowest point of any floor-colliding geom (m) under 10 000 steps of saturated actions.
