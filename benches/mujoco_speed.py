@@ -9,7 +9,7 @@ random actions, resetting on termination or truncation. Prints one JSON line per
 task by task for several rounds, and prints the README's ratio tables (medians over the rounds,
 since a shared machine's speed drifts).
 Versions pinned in scripts/requirements.txt. Run: python benches/mujoco_speed.py [--steps N]
-[--d2pc target/x86_64-unknown-linux-gnu/release/d2pc --rounds 3]
+[--d2pc target/x86_64-unknown-linux-gnu/release/d2pc --rounds 3 --physics native|rapier]
 """
 
 import argparse
@@ -72,25 +72,25 @@ def measure(task, steps, env_steps):
     return rate, env_rate
 
 
-def d2pc_rate(binary, what, task, steps):
+def d2pc_rate(binary, what, task, steps, physics):
     """One `d2pc bench sim|env` figure."""
-    out = subprocess.run([binary, "bench", what, "--env", task, "--steps", str(steps)], capture_output=True, text=True, check=True)
+    out = subprocess.run([binary, "bench", what, "--env", task, "--steps", str(steps), "--physics", physics], capture_output=True, text=True, check=True)
     line = json.loads(out.stdout.strip().splitlines()[-1])
     return line["steps_per_s" if what == "sim" else "env_steps_per_s"]
 
 
-def tables(binary, tasks, steps, env_steps, rounds):
+def tables(binary, tasks, steps, env_steps, rounds, physics):
     """Both sides interleaved task by task, `rounds` times; Markdown tables of the median rates
     and of the median of the per-round ratios (the machine's speed drifts between rounds)."""
     rows = {t: [] for t in tasks}
     for _ in range(rounds):
         for t in tasks:
-            ours_sim = d2pc_rate(binary, "sim", t, steps)
+            ours_sim = d2pc_rate(binary, "sim", t, steps, physics)
             mj, gym = measure(t, steps, env_steps)
-            ours_env = d2pc_rate(binary, "env", t, env_steps)
+            ours_env = d2pc_rate(binary, "env", t, env_steps, physics)
             rows[t].append((ours_sim, mj, ours_env, gym))
     med = statistics.median
-    print(f"Physics steps per second (median of {rounds} interleaved rounds; ratio: median of the rounds' ratios)\n")
+    print(f"Physics steps per second, d2pc on the {physics} backend (median of {rounds} interleaved rounds; ratio: median of the rounds' ratios)\n")
     print("| task | d2pc steps/s | MuJoCo steps/s | ratio |\n| --- | ---: | ---: | ---: |")
     for t in tasks:
         r = rows[t]
@@ -109,10 +109,11 @@ def main():
     parser.add_argument("--tasks", default=",".join(TASKS), help="comma-separated short names")
     parser.add_argument("--d2pc", help="path of the d2pc binary: measure both sides interleaved and print the ratio tables")
     parser.add_argument("--rounds", type=int, default=3, help="with --d2pc: interleaved rounds")
+    parser.add_argument("--physics", default="native", choices=["native", "rapier"], help="with --d2pc: the backend d2pc runs on")
     args = parser.parse_args()
     tasks = args.tasks.split(",")
     if args.d2pc:
-        tables(args.d2pc, tasks, args.steps, args.env_steps, args.rounds)
+        tables(args.d2pc, tasks, args.steps, args.env_steps, args.rounds, args.physics)
         return
     for task in tasks:
         rate, env_rate = measure(task, args.steps, args.env_steps)

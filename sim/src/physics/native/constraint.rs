@@ -23,6 +23,9 @@ const MAX_IMP: f64 = 0.9999;
 impl Rows {
     fn clear(&mut self) {
         self.n = 0;
+        self.cols.clear();
+        self.col_start.clear();
+        self.col_start.push(0);
         for v in [&mut self.jac, &mut self.pos, &mut self.margin, &mut self.frictionloss, &mut self.imp, &mut self.r, &mut self.d, &mut self.aref, &mut self.vel, &mut self.force] {
             v.clear();
         }
@@ -30,8 +33,10 @@ impl Rows {
         self.id.clear();
     }
 
-    /// Appends a row with a zero Jacobian; returns its index.
-    fn push(&mut self, nv: usize, kind: RowKind, id: usize, pos: f64, margin: f64, frictionloss: f64) -> usize {
+    /// Appends a row with a zero Jacobian and the columns `cols`; returns its index.
+    fn push(&mut self, nv: usize, kind: RowKind, id: usize, pos: f64, margin: f64, frictionloss: f64, cols: &[usize]) -> usize {
+        self.cols.extend_from_slice(cols);
+        self.col_start.push(self.cols.len());
         self.kind.push(kind);
         self.id.push(id);
         self.jac.resize((self.n + 1) * nv, 0.0);
@@ -50,7 +55,7 @@ pub(crate) fn make_rows(m: &NativeModel, d: &mut NativeData) {
     d.rows.clear();
     for i in 0..nv {
         if m.dof_frictionloss[i] > 0.0 {
-            let r = d.rows.push(nv, RowKind::FrictionLoss, i, 0.0, 0.0, m.dof_frictionloss[i]);
+            let r = d.rows.push(nv, RowKind::FrictionLoss, i, 0.0, 0.0, m.dof_frictionloss[i], &[i]);
             d.rows.jac[r * nv + i] = 1.0;
         }
     }
@@ -62,7 +67,7 @@ pub(crate) fn make_rows(m: &NativeModel, d: &mut NativeData) {
         let [lo, hi] = m.jnt_range[j];
         for (dist, sign) in [(q - lo, 1.0), (hi - q, -1.0)] {
             if dist < m.jnt_margin[j] {
-                let r = d.rows.push(nv, RowKind::Limit, j, dist, m.jnt_margin[j], 0.0);
+                let r = d.rows.push(nv, RowKind::Limit, j, dist, m.jnt_margin[j], 0.0, &[m.jnt_dofadr[j]]);
                 d.rows.jac[r * nv + m.jnt_dofadr[j]] = sign;
             }
         }
@@ -83,27 +88,51 @@ pub(crate) fn make_rows(m: &NativeModel, d: &mut NativeData) {
         for (a, b) in j2.iter_mut().zip(j1.iter()) {
             *a -= b;
         }
-        let rel = &d.jac_points[3 * nv..];
-        let along = |axis: usize, i: usize| con.frame[3 * axis] * rel[i] + con.frame[3 * axis + 1] * rel[nv + i] + con.frame[3 * axis + 2] * rel[2 * nv + i];
-        if (0..nv).all(|i| along(0, i) == 0.0 && (pair.condim == 1 || along(1, i) == 0.0 && along(2, i) == 0.0)) {
+        // The columns: the dofs either body hangs from, less those both do (for two bodies of one
+        // tree those columns cancel exactly, as in MuJoCo's `mj_jacDifPair`).
+        let mut cols = std::mem::take(&mut d.contact_cols);
+        cols.clear();
+        for b in [b2, b1] {
+            let mut dof = m.body_last_dof[b];
+            while let Some(i) = dof {
+                d.dof_mark[i] = !d.dof_mark[i];
+                dof = m.dof_parent[i];
+            }
+        }
+        for b in [b2, b1] {
+            let mut dof = m.body_last_dof[b];
+            while let Some(i) = dof {
+                if d.dof_mark[i] {
+                    cols.push(i);
+                    d.dof_mark[i] = false;
+                }
+                dof = m.dof_parent[i];
+            }
+        }
+        cols.sort_unstable();
+        if cols.is_empty() {
+            d.contact_cols = cols;
             continue; // no dof moves the contact (MuJoCo skips such contacts too)
         }
+        let rel = &d.jac_points[3 * nv..];
+        let along = |axis: usize, i: usize| con.frame[3 * axis] * rel[i] + con.frame[3 * axis + 1] * rel[nv + i] + con.frame[3 * axis + 2] * rel[2 * nv + i];
         d.contacts[k].efc_address = Some(d.rows.n);
         if pair.condim == 1 {
-            let r = d.rows.push(nv, RowKind::ContactFrictionless, k, con.dist, pair.margin, 0.0);
-            for i in 0..nv {
+            let r = d.rows.push(nv, RowKind::ContactFrictionless, k, con.dist, pair.margin, 0.0, &cols);
+            for &i in &cols {
                 d.rows.jac[r * nv + i] = along(0, i);
             }
         } else {
             for (t, mu) in [(1, pair.friction[0]), (2, pair.friction[1])] {
                 for sign in [1.0, -1.0] {
-                    let r = d.rows.push(nv, RowKind::ContactPyramidal, k, con.dist, pair.margin, 0.0);
-                    for i in 0..nv {
+                    let r = d.rows.push(nv, RowKind::ContactPyramidal, k, con.dist, pair.margin, 0.0, &cols);
+                    for &i in &cols {
                         d.rows.jac[r * nv + i] = along(0, i) + sign * mu * along(t, i);
                     }
                 }
             }
         }
+        d.contact_cols = cols;
     }
     parameters(m, d);
 }
@@ -175,7 +204,7 @@ fn parameters(m: &NativeModel, d: &mut NativeData) {
             -solref[0] / (dw * dw).max(MIN_VAL)
         };
         let damping = if solref[1] > 0.0 { 2.0 / (dw * solref[0]).max(MIN_VAL) } else { -solref[1] / dw.max(MIN_VAL) };
-        let vel: f64 = (0..nv).map(|i| rows.jac[r * nv + i] * d.qvel[i]).sum();
+        let vel: f64 = rows.cols[rows.col_start[r]..rows.col_start[r + 1]].iter().map(|&i| rows.jac[r * nv + i] * d.qvel[i]).sum();
         let reg = ((1.0 - imp) * inv_weight / imp).max(MIN_VAL) * edge_factor;
         rows.imp.push(imp);
         rows.r.push(reg);

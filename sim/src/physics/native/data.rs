@@ -43,6 +43,10 @@ pub(crate) struct Rows {
     pub id: Vec<usize>,
     /// Jacobian rows, `n × nv` row-major.
     pub jac: Vec<f64>,
+    /// The columns a row can be non-zero in, ascending: row `r`'s are
+    /// `cols[col_start[r]..col_start[r + 1]]`.
+    pub cols: Vec<usize>,
+    pub col_start: Vec<usize>,
     pub pos: Vec<f64>,
     pub margin: Vec<f64>,
     /// Friction-loss bound (friction-loss rows only).
@@ -70,6 +74,11 @@ pub(crate) struct SolverScratch {
     /// `J·x − aref` and `J·search` per row.
     pub jar: Vec<f64>,
     pub jp: Vec<f64>,
+    /// Whether each row is in a quadratic zone, at the current and the previous point.
+    pub zone: Vec<bool>,
+    pub previous_zone: Vec<bool>,
+    /// `M (x − a₀)` at the current point.
+    pub m_dx: Vec<f64>,
     /// Line-search breakpoints.
     pub breaks: Vec<f64>,
     /// Iterations of the last solve.
@@ -139,6 +148,9 @@ pub(crate) struct NativeData {
     pub tmp: Vec<f64>,
     /// Two point Jacobians (`2 × 3 × nv`).
     pub jac_points: Vec<f64>,
+    /// Per dof, a mark for collecting a contact row's columns, and the columns collected.
+    pub dof_mark: Vec<bool>,
+    pub contact_cols: Vec<usize>,
 }
 
 impl NativeData {
@@ -189,6 +201,8 @@ impl NativeData {
                 kind: Vec::with_capacity(rows),
                 id: Vec::with_capacity(rows),
                 jac: Vec::with_capacity(rows * nv),
+                cols: Vec::with_capacity(rows * nv),
+                col_start: Vec::with_capacity(rows + 1),
                 pos: Vec::with_capacity(rows),
                 margin: Vec::with_capacity(rows),
                 frictionloss: Vec::with_capacity(rows),
@@ -207,6 +221,9 @@ impl NativeData {
                 m_x: zeros(nv),
                 jar: Vec::with_capacity(rows),
                 jp: Vec::with_capacity(rows),
+                zone: Vec::with_capacity(rows),
+                previous_zone: Vec::with_capacity(rows),
+                m_dx: zeros(nv),
                 breaks: Vec::with_capacity(4 * rows + 4),
                 iterations: 0,
             },
@@ -219,6 +236,8 @@ impl NativeData {
             },
             tmp: zeros(nv),
             jac_points: zeros(6 * nv),
+            dof_mark: vec![false; nv],
+            contact_cols: Vec::with_capacity(nv),
         }
     }
 }

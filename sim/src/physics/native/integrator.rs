@@ -43,7 +43,6 @@ pub(crate) fn integrate_pos(m: &NativeModel, qpos: &mut [f64], vel: &[f64], h: f
 pub(crate) fn euler(m: &NativeModel, d: &mut NativeData) {
     let nv = m.nv;
     let h = m.timestep;
-    d.qacc_warmstart.copy_from_slice(&d.qacc);
     if m.eulerdamp && m.dof_damping.iter().any(|b| *b != 0.0) {
         d.qld_damped.copy_from_slice(&d.qm);
         for i in 0..nv {
@@ -85,7 +84,6 @@ pub(crate) fn runge_kutta(m: &NativeModel, d: &mut NativeData, mut forward: impl
     d.rk.qvel0.copy_from_slice(&d.qvel);
     d.rk.rate[0].copy_from_slice(&d.qvel);
     d.rk.acc[0].copy_from_slice(&d.qacc);
-    let warmstart = 0; // the first stage's acceleration starts the next step's solve
     for i in 1..4 {
         let a = A[i - 1];
         d.qpos.copy_from_slice(&d.rk.qpos0);
@@ -125,5 +123,4 @@ pub(crate) fn runge_kutta(m: &NativeModel, d: &mut NativeData, mut forward: impl
     }
     d.qpos.copy_from_slice(&d.rk.qpos0);
     integrate_pos(m, &mut d.qpos, &d.rk.combined, h);
-    d.qacc_warmstart.copy_from_slice(&d.rk.acc[warmstart]);
 }

@@ -13,7 +13,7 @@
 //! exact minimum of the piecewise quadratic along `p`. Once the active set is right, one step
 //! lands on the minimiser.
 
-use super::data::{NativeData, RowKind};
+use super::data::{NativeData, RowKind, Rows, SolverScratch};
 use super::mass_matrix;
 use super::model::NativeModel;
 
@@ -44,60 +44,75 @@ fn row_cost(kind: RowKind, y: f64, d: f64, r: f64, bound: f64) -> (f64, f64, boo
     }
 }
 
-/// The cost at `x` (the smooth part from `m_dx = M (x − a₀)` and `x − a₀`).
-fn cost_at(m: &NativeModel, d: &mut NativeData, x: &[f64]) -> f64 {
+/// `J_r · v` over row `r`'s columns.
+#[inline]
+fn row_dot(rows: &Rows, nv: usize, r: usize, v: &[f64]) -> f64 {
+    rows.cols[rows.col_start[r]..rows.col_start[r + 1]].iter().map(|&i| rows.jac[r * nv + i] * v[i]).sum()
+}
+
+/// The cost at `x`, with `M (x − a₀)` into `m_dx` and `J x − aref` into `jar`.
+fn cost_at(m: &NativeModel, d: &NativeData, x: &[f64], dx: &mut [f64], m_dx: &mut [f64], jar: &mut Vec<f64>) -> f64 {
     let nv = m.nv;
-    let s = &mut d.solver;
     for i in 0..nv {
-        d.tmp[i] = x[i] - d.qacc_smooth[i];
+        dx[i] = x[i] - d.qacc_smooth[i];
     }
-    mass_matrix::mul(m, &d.qm, &d.tmp, &mut s.m_x);
-    let mut cost = 0.5 * (0..nv).map(|i| d.tmp[i] * s.m_x[i]).sum::<f64>();
+    mass_matrix::mul(m, &d.qm, dx, m_dx);
+    let mut cost = 0.5 * (0..nv).map(|i| dx[i] * m_dx[i]).sum::<f64>();
     let rows = &d.rows;
+    jar.clear();
     for r in 0..rows.n {
-        let y = (0..nv).map(|i| rows.jac[r * nv + i] * x[i]).sum::<f64>() - rows.aref[r];
+        let y = row_dot(rows, nv, r, x) - rows.aref[r];
+        jar.push(y);
         cost += row_cost(rows.kind[r], y, rows.d[r], rows.r[r], rows.frictionloss[r]).0;
     }
     cost
 }
 
-/// Solves for `d.qacc`, `d.rows.force` and `d.qfrc_constraint` (with `d.qm`, `d.qld`,
-/// `d.qacc_smooth` and `d.qfrc_smooth` current), starting from the cheaper of `qacc_warmstart`
-/// and `qacc_smooth`.
+/// Solves for `d.qacc`, `d.rows.force` and `d.qfrc_constraint` (with `d.qm`, `d.qacc_smooth`
+/// current), starting from the cheaper of `qacc_warmstart` (the last solve's answer: the
+/// previous Runge–Kutta stage or step) and `qacc_smooth`. The minimiser is unique, so where the
+/// search starts changes only how many iterations it takes.
+///
+/// Each iteration keeps `M (x − a₀)` and `J x − aref` up to date by adding `α M p` and `α J p`,
+/// and stops when a step leaves every row in the zone it started in: the step then minimised
+/// the very quadratic that holds at its end point, so that point is the minimiser.
 pub(crate) fn solve(m: &NativeModel, d: &mut NativeData) {
     let nv = m.nv;
     let n = d.rows.n;
     d.solver.iterations = 0;
     if n == 0 {
         d.qacc.copy_from_slice(&d.qacc_smooth);
+        d.qacc_warmstart.copy_from_slice(&d.qacc_smooth);
         d.qfrc_constraint.fill(0.0);
         return;
     }
-    // Warm start.
     let mut x = std::mem::take(&mut d.qacc);
-    let warm = std::mem::take(&mut d.qacc_warmstart);
-    x.copy_from_slice(&d.qacc_smooth);
-    let cost_smooth = cost_at(m, d, &x);
-    let cost_warm = cost_at(m, d, &warm);
-    if cost_warm < cost_smooth {
-        x.copy_from_slice(&warm);
+    let mut s = std::mem::take(&mut d.solver);
+    let mut tmp = std::mem::take(&mut d.tmp);
+    // Warm start: the cheaper of the last step's acceleration and the unconstrained one.
+    let cost_warm = cost_at(m, d, &d.qacc_warmstart, &mut tmp, &mut s.m_dx, &mut s.jar);
+    x.copy_from_slice(&d.qacc_warmstart);
+    std::mem::swap(&mut s.m_x, &mut s.m_dx);
+    std::mem::swap(&mut s.jp, &mut s.jar);
+    let cost_smooth = cost_at(m, d, &d.qacc_smooth, &mut tmp, &mut s.m_dx, &mut s.jar);
+    if cost_smooth <= cost_warm {
+        x.copy_from_slice(&d.qacc_smooth);
+    } else {
+        std::mem::swap(&mut s.m_x, &mut s.m_dx);
+        std::mem::swap(&mut s.jp, &mut s.jar);
     }
-    d.qacc_warmstart = warm;
 
+    let rows = &d.rows;
+    let zones = |jar: &[f64], zone: &mut Vec<bool>| {
+        zone.clear();
+        zone.extend((0..n).map(|r| row_cost(rows.kind[r], jar[r], rows.d[r], rows.r[r], rows.frictionloss[r]).2));
+    };
+    zones(&s.jar, &mut s.zone);
     let scale = 1.0 / (m.mean_inertia * nv.max(1) as f64);
-    for _ in 0..MAX_ITERATIONS {
-        d.solver.iterations += 1;
-        // Residuals, the gradient and the Hessian at x.
-        let s = &mut d.solver;
-        s.jar.clear();
-        for r in 0..n {
-            s.jar.push((0..nv).map(|i| d.rows.jac[r * nv + i] * x[i]).sum::<f64>() - d.rows.aref[r]);
-        }
-        for i in 0..nv {
-            d.tmp[i] = x[i] - d.qacc_smooth[i];
-        }
-        mass_matrix::mul(m, &d.qm, &d.tmp, &mut s.grad);
-        // H starts as M (full lower triangle from the tree-sparse one).
+    while s.iterations < MAX_ITERATIONS {
+        s.iterations += 1;
+        // Gradient M (x − a₀) + Jᵀ s'(y) and Hessian M + Σ_quadratic D Jᵀ J.
+        s.grad.copy_from_slice(&s.m_dx);
         s.hessian.fill(0.0);
         for i in 0..nv {
             s.hessian[i * nv + i] = d.qm[i * nv + i];
@@ -108,84 +123,81 @@ pub(crate) fn solve(m: &NativeModel, d: &mut NativeData) {
             }
         }
         for r in 0..n {
-            let (_, slope, quadratic) = row_cost(d.rows.kind[r], s.jar[r], d.rows.d[r], d.rows.r[r], d.rows.frictionloss[r]);
-            let row = &d.rows.jac[r * nv..(r + 1) * nv];
+            let (_, slope, quadratic) = row_cost(rows.kind[r], s.jar[r], rows.d[r], rows.r[r], rows.frictionloss[r]);
+            let cols = &rows.cols[rows.col_start[r]..rows.col_start[r + 1]];
+            let row = &rows.jac[r * nv..(r + 1) * nv];
             if slope != 0.0 {
-                for i in 0..nv {
+                for &i in cols {
                     s.grad[i] += row[i] * slope;
                 }
             }
             if quadratic {
-                let dr = d.rows.d[r];
-                for i in 0..nv {
-                    if row[i] == 0.0 {
-                        continue;
-                    }
-                    let a = dr * row[i];
-                    for k in 0..=i {
-                        s.hessian[i * nv + k] += a * row[k];
+                let dr = rows.d[r];
+                for (a, &i) in cols.iter().enumerate() {
+                    let di = dr * row[i];
+                    for &k in &cols[..=a] {
+                        s.hessian[i * nv + k] += di * row[k];
                     }
                 }
             }
         }
         let gnorm = s.grad.iter().map(|g| g * g).sum::<f64>().sqrt();
-        if gnorm * scale < GRADIENT_TOLERANCE {
+        if gnorm * scale < GRADIENT_TOLERANCE || !cholesky(&mut s.hessian, nv) {
             break;
-        }
-        // Newton direction.
-        if !cholesky(&mut s.hessian, nv) {
-            break; // cannot happen for a positive definite M; keep the current point
         }
         for i in 0..nv {
             s.search[i] = -s.grad[i];
         }
         cholesky_solve(&s.hessian, nv, &mut s.search);
-        let alpha = line_search(m, d, &x);
+        mass_matrix::mul(m, &d.qm, &s.search, &mut s.m_search);
+        s.jp.clear();
+        for r in 0..n {
+            s.jp.push(row_dot(rows, nv, r, &s.search));
+        }
+        let alpha = line_search(m, rows, &mut s);
         if alpha <= 0.0 {
             break;
         }
-        let s = &d.solver;
-        let mut moved = false;
         for i in 0..nv {
-            let step = alpha * s.search[i];
-            moved |= (x[i] + step) != x[i];
-            x[i] += step;
+            x[i] += alpha * s.search[i];
+            s.m_dx[i] += alpha * s.m_search[i];
         }
-        if !moved {
+        for r in 0..n {
+            s.jar[r] += alpha * s.jp[r];
+        }
+        std::mem::swap(&mut s.zone, &mut s.previous_zone);
+        zones(&s.jar, &mut s.zone);
+        if s.zone == s.previous_zone {
             break;
         }
     }
 
-    // Forces at the solution.
-    let rows = &mut d.rows;
+    // Forces at the solution (from J x − aref recomputed, not the running sum).
     d.qfrc_constraint.fill(0.0);
+    let rows = &mut d.rows;
     for r in 0..n {
-        let y = (0..nv).map(|i| rows.jac[r * nv + i] * x[i]).sum::<f64>() - rows.aref[r];
+        let y = row_dot(rows, nv, r, &x) - rows.aref[r];
         let f = -row_cost(rows.kind[r], y, rows.d[r], rows.r[r], rows.frictionloss[r]).1;
         rows.force[r] = f;
         if f != 0.0 {
-            for i in 0..nv {
+            for &i in &rows.cols[rows.col_start[r]..rows.col_start[r + 1]] {
                 d.qfrc_constraint[i] += rows.jac[r * nv + i] * f;
             }
         }
     }
+    d.qacc_warmstart.copy_from_slice(&x);
     d.qacc = x;
+    d.solver = s;
+    d.tmp = tmp;
 }
 
-/// The exact minimiser along `d.solver.search` from `x` of the piecewise-quadratic cost: the
-/// root of its derivative, which is piecewise linear and non-decreasing in the step length.
-fn line_search(m: &NativeModel, d: &mut NativeData, x: &[f64]) -> f64 {
+/// The exact minimiser along `s.search` of the piecewise-quadratic cost: the root of its
+/// derivative `α pᵀMp + pᵀM(x − a₀) + Σ (J p)ᵣ s'ᵣ(yᵣ + α (J p)ᵣ)`, which is piecewise linear
+/// and non-decreasing in the step length.
+fn line_search(m: &NativeModel, rows: &Rows, s: &mut SolverScratch) -> f64 {
     let nv = m.nv;
-    let s = &mut d.solver;
-    let rows = &d.rows;
-    mass_matrix::mul(m, &d.qm, &s.search, &mut s.m_search);
     let p_m_p: f64 = (0..nv).map(|i| s.search[i] * s.m_search[i]).sum();
-    // d/dα of the smooth part at α = 0: pᵀ M (x − a₀).
-    let smooth_slope: f64 = (0..nv).map(|i| s.m_search[i] * (x[i] - d.qacc_smooth[i])).sum();
-    s.jp.clear();
-    for r in 0..rows.n {
-        s.jp.push((0..nv).map(|i| rows.jac[r * nv + i] * s.search[i]).sum());
-    }
+    let smooth_slope: f64 = (0..nv).map(|i| s.search[i] * s.m_dx[i]).sum();
     let derivative = |alpha: f64, jar: &[f64], jp: &[f64]| -> f64 {
         let mut g = alpha * p_m_p + smooth_slope;
         for r in 0..rows.n {
@@ -244,25 +256,21 @@ fn line_search(m: &NativeModel, d: &mut NativeData, x: &[f64]) -> f64 {
 }
 
 /// In-place Cholesky `A = L Lᵀ` of the lower triangle of the `n × n` row-major `a`; false if `A`
-/// is not positive definite.
+/// is not positive definite. (Row-oriented, so the inner products run over contiguous slices.)
 pub(crate) fn cholesky(a: &mut [f64], n: usize) -> bool {
-    for j in 0..n {
-        let mut diag = a[j * n + j];
-        for k in 0..j {
-            diag -= a[j * n + k] * a[j * n + k];
+    for i in 0..n {
+        let (done, rest) = a.split_at_mut(i * n);
+        let row_i = &mut rest[..n];
+        for j in 0..i {
+            let row_j = &done[j * n..j * n + j + 1];
+            let dot: f64 = row_i[..j].iter().zip(&row_j[..j]).map(|(x, y)| x * y).sum();
+            row_i[j] = (row_i[j] - dot) / row_j[j];
         }
+        let diag = row_i[i] - row_i[..i].iter().map(|x| x * x).sum::<f64>();
         if diag <= 0.0 || !diag.is_finite() {
             return false;
         }
-        let diag = diag.sqrt();
-        a[j * n + j] = diag;
-        for i in j + 1..n {
-            let mut v = a[i * n + j];
-            for k in 0..j {
-                v -= a[i * n + k] * a[j * n + k];
-            }
-            a[i * n + j] = v / diag;
-        }
+        row_i[i] = diag.sqrt();
     }
     true
 }
@@ -270,17 +278,45 @@ pub(crate) fn cholesky(a: &mut [f64], n: usize) -> bool {
 /// Solves `L Lᵀ x = b` in place with the factor from [`cholesky`].
 pub(crate) fn cholesky_solve(l: &[f64], n: usize, x: &mut [f64]) {
     for i in 0..n {
-        let mut v = x[i];
-        for k in 0..i {
-            v -= l[i * n + k] * x[k];
-        }
-        x[i] = v / l[i * n + i];
+        let row = &l[i * n..i * n + i + 1];
+        let dot: f64 = row[..i].iter().zip(&x[..i]).map(|(a, b)| a * b).sum();
+        x[i] = (x[i] - dot) / row[i];
     }
     for i in (0..n).rev() {
-        let mut v = x[i];
-        for k in i + 1..n {
-            v -= l[k * n + i] * x[k];
+        x[i] /= l[i * n + i];
+        let xi = x[i];
+        let row = &l[i * n..i * n + i];
+        for (xk, lik) in x[..i].iter_mut().zip(row) {
+            *xk -= lik * xi;
         }
-        x[i] = v / l[i * n + i];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cholesky_solves_a_positive_definite_system() {
+        let n = 5;
+        // A = B Bᵀ + n I for a fixed B.
+        let b: Vec<f64> = (0..n * n).map(|k| ((k * 37 % 11) as f64 - 5.0) / 3.0).collect();
+        let mut a = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                a[i * n + j] = (0..n).map(|k| b[i * n + k] * b[j * n + k]).sum::<f64>() + if i == j { n as f64 } else { 0.0 };
+            }
+        }
+        let rhs: Vec<f64> = (0..n).map(|i| i as f64 - 1.5).collect();
+        let mut l = a.clone();
+        assert!(cholesky(&mut l, n));
+        let mut x = rhs.clone();
+        cholesky_solve(&l, n, &mut x);
+        for i in 0..n {
+            let ax: f64 = (0..n).map(|j| a[i * n + j] * x[j]).sum();
+            assert!((ax - rhs[i]).abs() < 1e-12, "row {i}: {ax} vs {}", rhs[i]);
+        }
+        let mut indefinite = vec![1.0, 2.0, 2.0, 1.0];
+        assert!(!cholesky(&mut indefinite, 2));
     }
 }
