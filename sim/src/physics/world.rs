@@ -302,6 +302,17 @@ impl World {
         read!(self, site_xpos, site_xpos)
     }
 
+    /// The `qpos` and `qvel` that the derived quantities (`xpos` … `site_xpos`) describe. MuJoCo
+    /// leaves them from its last forward pass: after an RK4 step, the fourth stage's state, within
+    /// about 1e-5 of the final one; after Euler, the start of the step. The native backend does
+    /// the same; on the Rapier backend they are the current state.
+    pub fn forward_state(&self) -> (&[f64], &[f64]) {
+        match &self.backend {
+            Backend::Native(w) => w.forward_state(),
+            Backend::Rapier(r) => (&r.1.qpos, &r.1.qvel),
+        }
+    }
+
     /// The lowest point (m) of any geom that can touch the floor, at the current state: how far
     /// the model sinks into the ground.
     pub fn lowest_geom_point(&self) -> f64 {

@@ -57,11 +57,12 @@ impl Humanoid {
     }
 
     /// Lengths and velocities of the fixed tendons `left_hipknee` and `right_hipknee`
-    /// (`−hip_y + knee`; passive, reported in `info` only).
+    /// (`−hip_y + knee`; passive, reported in `info` only), at the state of the last forward pass
+    /// as MuJoCo's `ten_length` and `ten_velocity` are.
     pub fn tendons(&self, world: &World) -> ([f64; 2], [f64; 2]) {
         let joints = &world.model().companion.joint;
         let find = |name: &str| joints.iter().find(|j| j.name == name).expect("humanoid joint");
-        let (q, v) = (world.qpos(), world.qvel());
+        let (q, v) = world.forward_state();
         let mut length = [0.0; 2];
         let mut velocity = [0.0; 2];
         for (k, side) in ["left", "right"].into_iter().enumerate() {

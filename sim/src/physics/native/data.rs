@@ -105,6 +105,9 @@ pub(crate) struct NativeData {
     pub qacc: Vec<f64>,
     pub qacc_smooth: Vec<f64>,
     pub qacc_warmstart: Vec<f64>,
+    /// The `qpos` and `qvel` of the last forward pass: the state the derived quantities describe.
+    pub qpos_forward: Vec<f64>,
+    pub qvel_forward: Vec<f64>,
 
     pub xpos: Vec<V3>,
     pub xquat: Vec<Quat>,
@@ -168,6 +171,8 @@ impl NativeData {
             qacc: zeros(nv),
             qacc_smooth: zeros(nv),
             qacc_warmstart: zeros(nv),
+            qpos_forward: m.qpos0.clone(),
+            qvel_forward: zeros(nv),
             xpos: vec![[0.0; 3]; nb],
             xquat: vec![[1.0, 0.0, 0.0, 0.0]; nb],
             xmat: vec![IDENTITY; nb],

@@ -125,6 +125,11 @@ impl NativeWorld {
     pub fn qvel(&self) -> &[f64] {
         &self.d.qvel
     }
+    /// The `qpos` and `qvel` the derived quantities describe (the last forward pass's: after an
+    /// RK4 step the fourth stage's, after Euler the start of the step), as MuJoCo leaves them.
+    pub fn forward_state(&self) -> (&[f64], &[f64]) {
+        (&self.d.qpos_forward, &self.d.qvel_forward)
+    }
     /// `qacc` of the last forward pass.
     pub fn qacc(&self) -> &[f64] {
         &self.d.qacc
@@ -238,6 +243,8 @@ impl NativeWorld {
 
 /// MuJoCo's `mj_forward` for these models: everything from `qpos`, `qvel` and `ctrl` to `qacc`.
 fn forward(m: &NativeModel, d: &mut NativeData) {
+    d.qpos_forward.copy_from_slice(&d.qpos);
+    d.qvel_forward.copy_from_slice(&d.qvel);
     kinematics::kinematics(m, d);
     kinematics::com_pos(m, d);
     mass_matrix::composite_rigid_body(m, d);

@@ -1,0 +1,96 @@
+//! Native backend: Gymnasium's `step` reproduced. From each recorded state of `env_steps` in
+//! `tests/golden/<task>.json`, the task's `step` with the recorded action returns what
+//! Gymnasium's returned: the observation (its lagged quantities included: MuJoCo's `xpos`,
+//! `cinert`, `cvel`, `cfrc_ext`, sites and tendons come from the last Runge–Kutta stage), the
+//! reward, the termination and every `info` term, within `TOL` relative (measured: 9e-9 at worst,
+//! Hopper; elsewhere ≤ 5e-12); the contact-force block of the observation (Ant, Humanoid) within
+//! `TOL` of its norm. Humanoid within `HUMANOID_TOL` (measured 2e-5) and its contact forces within
+//! `HUMANOID_FORCES_TOL` of their norm (measured 3.5e-4): MuJoCo's PGS at 50 iterations stops short
+//! of the optimum that the native solver converges to, by ~4e-7 of a step's velocity change and
+//! more in the forces. Regenerate the data: `python scripts/mujoco_reference.py`.
+
+mod common;
+
+use common::envs::task_env;
+use common::*;
+use sim::physics::Physics;
+use sim::TaskId;
+
+const TOL: f64 = 1e-7;
+const HUMANOID_TOL: f64 = 1e-4;
+const HUMANOID_FORCES_TOL: f64 = 2e-3;
+
+fn check(task: TaskId) {
+    let g = golden(task);
+    // The recorded steps ran with termination off where the task has the option.
+    let mut env = task_env(task, Physics::Native, false);
+    let tol = if task == TaskId::Humanoid { HUMANOID_TOL } else { TOL };
+    let close = |a: f64, b: f64| (a - b).abs() <= tol * (1.0 + b.abs());
+    let mut worst: f64 = 0.0;
+    let mut worst_forces: f64 = 0.0;
+    let contact_forces = match task {
+        TaskId::Ant => 27..105,
+        TaskId::Humanoid => 270..348,
+        _ => 0..0,
+    };
+    let forces_tol = if task == TaskId::Humanoid { HUMANOID_FORCES_TOL } else { TOL };
+    for s in &g.env_steps {
+        let at = |what: &str| format!("{} seed {} step {}: {what}", task.name(), s.seed, s.t);
+        env.world_mut().set_state(&s.qpos_before, &s.qvel_before).unwrap();
+        let step = env.step(&s.action).unwrap();
+        for (k, (a, b)) in step.obs.iter().zip(&s.returned_obs).enumerate() {
+            if contact_forces.contains(&k) {
+                continue;
+            }
+            worst = worst.max((a - b).abs() / (1.0 + b.abs()));
+            assert!(close(*a, *b), "{}", at(&format!("observation[{k}] = {a}, Gymnasium {b}")));
+        }
+        // The contact-force block as a whole (relative to its norm).
+        if !contact_forces.is_empty() {
+            let (ours, theirs) = (&step.obs[contact_forces.clone()], &s.returned_obs[contact_forces.clone()]);
+            let scale = norm(theirs.iter().copied()).max(1.0);
+            let e = norm(ours.iter().zip(theirs).map(|(a, b)| a - b)) / scale;
+            worst_forces = worst_forces.max(e);
+            assert!(e <= forces_tol, "{}", at(&format!("contact forces differ by {e:.2e} of their norm")));
+        }
+        assert_eq!(step.obs.len(), s.returned_obs.len(), "{}", at("observation length"));
+        assert!(close(step.reward, s.returned_reward), "{}", at(&format!("reward {}, Gymnasium {}", step.reward, s.returned_reward)));
+        assert_eq!(step.terminated, s.returned_terminated, "{}", at("terminated"));
+        for (key, value) in &s.returned_info {
+            let values: Vec<(String, f64)> = match value {
+                serde_json::Value::Array(v) => v.iter().enumerate().map(|(i, x)| (format!("{key}_{i}"), x.as_f64().unwrap())).collect(),
+                v => vec![(key.clone(), v.as_f64().unwrap())],
+            };
+            for (k, theirs) in values {
+                let ours = *step.info.get(k.as_str()).unwrap_or_else(|| panic!("{}", at(&format!("info has no `{k}`"))));
+                assert!(close(ours, theirs), "{}", at(&format!("info[{k}] = {ours}, Gymnasium {theirs}")));
+            }
+        }
+    }
+    println!("{}: {} steps, worst relative observation error {worst:.1e}, contact-force block {worst_forces:.1e} of its norm", task.name(), g.env_steps.len());
+}
+
+#[test]
+fn hopper() {
+    check(TaskId::Hopper);
+}
+#[test]
+fn walker2d() {
+    check(TaskId::Walker2d);
+}
+#[test]
+fn half_cheetah() {
+    check(TaskId::HalfCheetah);
+}
+#[test]
+fn ant() {
+    check(TaskId::Ant);
+}
+#[test]
+fn humanoid() {
+    check(TaskId::Humanoid);
+}
+#[test]
+fn inverted_double_pendulum() {
+    check(TaskId::InvertedDoublePendulum);
+}
