@@ -1,9 +1,13 @@
 //! `d2pc`: train, evaluate and benchmark the decomposed discrete policy-critic algorithms on the
 //! Rapier reimplementation of the Gymnasium MuJoCo tasks. This file parses and dispatches only.
 
+mod checkpoint;
 mod commands;
+mod progress;
 mod run_config;
+mod run_dir;
 mod stats;
+mod test_hooks;
 mod trainer;
 
 use clap::{Parser, Subcommand};
@@ -49,7 +53,37 @@ fn main() {
         Command::Sim { env } => commands::sim::run(&env),
     };
     if let Err(e) = result {
-        eprintln!("d2pc: {e:#}");
+        eprintln!("d2pc: {}", message(&e));
         std::process::exit(1);
+    }
+}
+
+/// The error and its causes, each said once: a cause whose text an outer message already quotes
+/// (a file error that embeds its OS error, say) is not repeated.
+fn message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_cause_is_said_once() {
+        let os = std::io::Error::from_raw_os_error(13);
+        let inner = learn::Error::Io { path: "runs/x/a.bin".into(), source: os };
+        let e = anyhow::Error::new(inner).context("cannot restore the agent");
+        let text = super::message(&e);
+        assert_eq!(text.matches("os error 13").count(), 1, "{text}");
+        assert!(text.starts_with("cannot restore the agent: runs/x/a.bin: "), "{text}");
     }
 }

@@ -1,34 +1,53 @@
-//! A run's settings: one TOML file holding every effective setting, so a run can be repeated.
+//! A run's settings: one TOML file holding every effective setting, so a run can be repeated;
+//! their checks (all made before a run folder is created) and their listing with meanings
+//! (`d2pc train … --print-config`).
 
 use anyhow::{anyhow, bail, Context, Result};
 use learn::algos::{AlgoConfig, AlgoId};
+use learn::settings::{at_least, positive, Described};
 use serde::{Deserialize, Serialize};
 use sim::TaskSpec;
 
-/// Everything that determines a training run.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RunConfig {
-    /// Task short name.
-    pub env: String,
-    /// Random seed of the run (networks, exploration, environment resets).
-    pub seed: u64,
-    /// Environment steps in total (default: 1 000 000).
-    pub steps: u64,
-    /// Initial steps with uniform random actions in [−1, 1]^M, no updates (default: 25 000).
-    pub warmup_steps: u64,
-    /// Steps between evaluations (default: 5 000).
-    pub eval_every: u64,
-    /// Episodes per evaluation, deterministic policy, separately seeded environment (default: 10).
-    pub eval_episodes: usize,
-    /// Steps between checkpoints; a regular checkpoint also ends the current episode, a Ctrl-C one does not (default: 50 000).
-    pub checkpoint_every: u64,
-    /// Replay capacity (default: 1 000 000).
-    pub buffer_capacity: usize,
-    /// Save the replay buffer with checkpoints (default: true).
-    pub buffer_checkpoint: bool,
-    /// The algorithm and its hyperparameters.
-    pub agent: AlgoConfig,
+/// The prefixes a short `--set` key may leave out, tried in this order: the agent's settings,
+/// whatever their nesting (DDPG, TD3-DQ and D3PC-CA keep their base algorithm's under `td3` / `d3pc`).
+const KEY_PREFIXES: [&str; 7] = ["", "agent.", "agent.common.", "agent.td3.", "agent.td3.common.", "agent.d3pc.", "agent.d3pc.common."];
+
+fn ten_minutes() -> f64 {
+    10.0
+}
+
+learn::described! {
+    /// Everything that determines a training run.
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct RunConfig {
+        /// Task short name.
+        pub env: String,
+        /// Random seed of the run (networks, exploration, environment resets).
+        pub seed: u64,
+        /// Environment steps in total (default: 1 000 000).
+        pub steps: u64,
+        /// Initial steps with uniform random actions in [−1, 1]^M, no updates; fewer than `steps` (default: 25 000).
+        pub warmup_steps: u64,
+        /// Steps between evaluations (default: 5 000).
+        pub eval_every: u64,
+        /// Episodes per evaluation, deterministic policy, separately seeded environment (default: 10).
+        pub eval_episodes: usize,
+        /// Steps between the checkpoints that also end the current episode (default: 50 000).
+        pub checkpoint_every: u64,
+        /// Most steps between two checkpoints; those in between do not end the episode (default: unset, a tenth of `steps`).
+        #[serde(default)]
+        pub max_steps_between_checkpoints: Option<u64>,
+        /// Most minutes of training between two checkpoints (default: 10).
+        #[serde(default = "ten_minutes")]
+        pub max_minutes_between_checkpoints: f64,
+        /// Replay capacity, at least an episode (1000) so a checkpoint can rebuild the episode in progress (default: 1 000 000).
+        pub buffer_capacity: usize,
+        /// Save the replay buffer with checkpoints (default: true).
+        pub buffer_checkpoint: bool,
+        /// The algorithm and its hyperparameters.
+        pub agent: AlgoConfig,
+    }
 }
 
 impl RunConfig {
@@ -45,51 +64,114 @@ impl RunConfig {
             eval_every: 5_000,
             eval_episodes: 10,
             checkpoint_every: 50_000,
+            max_steps_between_checkpoints: None,
+            max_minutes_between_checkpoints: ten_minutes(),
             buffer_capacity: learn::replay_buffer::DEFAULT_CAPACITY,
             buffer_checkpoint: true,
             agent: AlgoConfig::for_task(algo, task.name()),
         })
     }
 
+    /// Every key with its meaning, in the order of the file (`agent.common.gamma`, …).
+    pub fn keys(&self) -> Vec<(String, String)> {
+        let mut out = Vec::new();
+        self.describe("", &mut out);
+        out
+    }
+
+    /// The keys that hold a value (not a table of settings), as `--set` accepts them shortest.
+    fn short_keys(&self) -> Vec<String> {
+        let keys = self.keys();
+        let is_parent = |k: &str| keys.iter().any(|(other, _)| other.starts_with(&format!("{k}.")));
+        let short = |k: &str| KEY_PREFIXES.iter().rev().find_map(|p| k.strip_prefix(p).filter(|rest| !rest.is_empty())).unwrap_or(k).to_string();
+        keys.iter().filter(|(k, _)| !is_parent(k)).map(|(k, _)| short(k)).collect()
+    }
+
     /// Applies `key=value` settings. A key is a path into the TOML (`seed`, `agent.policy_lr`,
-    /// `agent.common.batch_size`); the agent's prefixes may be left out (`batch_size`). A key that
-    /// does not exist is an error naming it.
+    /// `agent.common.batch_size`); the agent's prefixes may be left out (`batch_size`). Every key
+    /// of [`RunConfig::keys`] is accepted, an unset one (`target_entropy`) included; a key that
+    /// does not exist is an error naming it and listing the valid ones.
     pub fn with_settings(self, settings: &[String]) -> Result<Self> {
+        let keys = self.keys();
         let mut doc = toml::Value::try_from(&self)?;
         for s in settings {
             let (key, value) = s.split_once('=').ok_or_else(|| anyhow!("setting `{s}` is not key=value"))?;
             let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
                 .map(|mut t| t.remove("v").expect("parsed"))
                 .unwrap_or_else(|_| toml::Value::String(value.to_string()));
-            // Short keys resolve into the agent's settings, whatever its nesting (DDPG, TD3-DQ and
-            // D3PC-CA keep their base algorithm's settings under `td3` / `d3pc`).
-            let candidates = ["", "agent.", "agent.common.", "agent.td3.", "agent.td3.common.", "agent.d3pc.", "agent.d3pc.common."].map(|p| format!("{p}{key}"));
-            let path = candidates
-                .iter()
-                .find(|p| lookup(&doc, p).is_some())
-                .ok_or_else(|| anyhow!("unknown setting `{key}` (see config.toml of a run for the valid keys)"))?;
-            *lookup_mut(&mut doc, path).expect("found above") = value;
+            let candidates = KEY_PREFIXES.map(|p| format!("{p}{key}"));
+            let path = candidates.iter().find(|p| lookup(&doc, p).is_some() || keys.iter().any(|(k, _)| k == *p)).ok_or_else(|| {
+                anyhow!(
+                    "unknown setting `{key}`; the keys of {} are: {} (`d2pc train --env … --algo … --print-config` shows each with its value and meaning)",
+                    self.agent.algo().name(),
+                    self.short_keys().join(", ")
+                )
+            })?;
+            if path == "agent.algo" {
+                bail!("`algo` is chosen with --algo, not --set");
+            }
+            set(&mut doc, path, value);
         }
         let cfg: RunConfig = doc.try_into().context("invalid settings")?;
         cfg.validate()?;
         Ok(cfg)
     }
 
-    /// Checks the run settings.
+    /// Checks every setting: ranges, finiteness, their relations, and the algorithm's own. The
+    /// error names the key, its value and what is expected.
     pub fn validate(&self) -> Result<()> {
         TaskSpec::parse(&self.env)?;
-        if self.steps == 0 || self.eval_every == 0 || self.eval_episodes == 0 || self.checkpoint_every == 0 || self.buffer_capacity == 0 {
-            bail!("steps, eval_every, eval_episodes, checkpoint_every and buffer_capacity must be positive");
+        at_least("steps", self.steps, 1)?;
+        if self.warmup_steps >= self.steps {
+            bail!(
+                "warmup_steps = {} is not below steps = {}: the run would end before it learns anything; expected fewer warm-up steps than steps (lower --warmup-steps or raise --steps)",
+                self.warmup_steps,
+                self.steps
+            );
         }
-        self.agent.common().validate()?;
+        at_least("eval_every", self.eval_every, 1)?;
+        at_least("eval_episodes", self.eval_episodes as u64, 1)?;
+        at_least("checkpoint_every", self.checkpoint_every, 1)?;
+        if let Some(n) = self.max_steps_between_checkpoints {
+            at_least("max_steps_between_checkpoints", n, 1)?;
+        }
+        positive("max_minutes_between_checkpoints", self.max_minutes_between_checkpoints)?;
+        at_least("buffer_capacity", self.buffer_capacity as u64, sim::env::MAX_EPISODE_STEPS as u64)?;
+        self.agent.validate()?;
         Ok(())
     }
 
-    /// Reads a run's `config.toml`.
+    /// The most steps between two checkpoints: the setting, or a tenth of the run.
+    pub fn checkpoint_gap_steps(&self) -> u64 {
+        self.max_steps_between_checkpoints.unwrap_or(self.steps.div_ceil(10)).max(1)
+    }
+
+    /// Every key with its value and meaning, one per line (`--print-config`).
+    pub fn describe_all(&self) -> Result<String> {
+        let doc = toml::Value::try_from(self)?;
+        let keys = self.keys();
+        let mut lines = Vec::new();
+        for (key, meaning) in &keys {
+            let is_parent = keys.iter().any(|(other, _)| other.starts_with(&format!("{key}.")));
+            if is_parent {
+                continue;
+            }
+            let value = lookup(&doc, key).map_or("(unset)".to_string(), |v| v.to_string());
+            lines.push((format!("{key} = {value}"), meaning));
+        }
+        let width = lines.iter().map(|(kv, _)| kv.chars().count()).max().unwrap_or(0);
+        let mut out = String::from("# Every setting of the run: key = value  # meaning. Set one with --set key=value (the agent's\n# prefixes may be left out: --set batch_size=128) or in a --config file.\n");
+        for (kv, meaning) in lines {
+            out += &format!("{kv:width$}  # {meaning}\n");
+        }
+        Ok(out)
+    }
+
+    /// Reads a settings file (a run's `config.toml`, or one given with `--config`).
     pub fn load(path: &std::path::Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
         let cfg: RunConfig = toml::from_str(&text).with_context(|| format!("{}: invalid run configuration", path.display()))?;
-        cfg.validate()?;
+        cfg.validate().with_context(|| format!("{}: invalid run configuration", path.display()))?;
         Ok(cfg)
     }
 }
@@ -98,6 +180,50 @@ fn lookup<'a>(doc: &'a toml::Value, path: &str) -> Option<&'a toml::Value> {
     path.split('.').try_fold(doc, |v, k| v.get(k))
 }
 
-fn lookup_mut<'a>(doc: &'a mut toml::Value, path: &str) -> Option<&'a mut toml::Value> {
-    path.split('.').try_fold(doc, |v, k| v.get_mut(k))
+/// Sets the value at `path`, whose parent table exists (a described key that is unset has none).
+fn set(doc: &mut toml::Value, path: &str, value: toml::Value) {
+    let (parent, leaf) = path.rsplit_once('.').unwrap_or(("", path));
+    let table = if parent.is_empty() { Some(doc) } else { parent.split('.').try_fold(doc, |v, k| v.get_mut(k)) };
+    if let Some(toml::Value::Table(t)) = table {
+        t.insert(leaf.to_string(), value);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_key_has_a_meaning_and_set_accepts_each() {
+        for algo in AlgoId::ALL {
+            let cfg = RunConfig::protocol("hopper", algo.name(), 0).unwrap();
+            let keys = cfg.keys();
+            assert!(keys.iter().all(|(k, m)| !m.is_empty() && !k.is_empty()), "{algo:?}: {keys:?}");
+            assert!(keys.iter().any(|(k, _)| k == "agent.common.gamma" || k.ends_with(".common.gamma")));
+            let listing = cfg.describe_all().unwrap();
+            for short in cfg.short_keys() {
+                assert!(listing.contains(&short), "{short} is not listed");
+            }
+        }
+        let sac = RunConfig::protocol("hopper", "sac", 0).unwrap();
+        assert_eq!(sac.agent.clone(), RunConfig::protocol("hopper", "sac", 0).unwrap().agent);
+        let set = sac.with_settings(&["target_entropy=-1".to_string()]).unwrap();
+        assert!(matches!(set.agent, AlgoConfig::Sac(ref c) if c.target_entropy == Some(-1.0)));
+    }
+
+    #[test]
+    fn settings_out_of_range_are_named_with_what_is_expected() {
+        let cfg = RunConfig::protocol("hopper", "sac", 0).unwrap();
+        for (setting, words) in [
+            ("actor_lr=-1", "actor_lr = -1, expected a finite number > 0"),
+            ("alpha_lr=inf", "alpha_lr = inf, expected a finite number > 0"),
+            ("actor_lr=nan", "actor_lr = NaN, expected a finite number > 0"),
+            ("warmup_steps=2000000", "warmup_steps = 2000000 is not below steps = 1000000"),
+            ("gamma=1.5", "gamma = 1.5, expected a number in [0, 1]"),
+            ("buffer_capacity=10", "buffer_capacity = 10, expected a whole number ≥ 1000"),
+        ] {
+            let err = format!("{:#}", cfg.clone().with_settings(&[setting.to_string()]).unwrap_err());
+            assert!(err.contains(words), "{setting}: {err}");
+        }
+    }
 }

@@ -1,14 +1,17 @@
 //! The training loop (ALGORITHMS.md "Protocol", TD3's): warm-up with uniform random actions, one
 //! update per environment step after it, periodic deterministic evaluation on a separately seeded
 //! environment, checkpoints that make a resumed run repeat the uninterrupted one exactly (a
-//! Ctrl-C checkpoint included: the episode in progress is rebuilt from the replay buffer).
+//! Ctrl-C checkpoint and those between the regular ones included: the episode in progress is
+//! rebuilt from the replay buffer), and `progress.csv`, one whole row per evaluation.
 
+use crate::checkpoint::{self, Checkpoint};
 use crate::run_config::RunConfig;
-use anyhow::{bail, ensure, Context, Result};
-use learn::algos::{load_agent, save_agent, Agent};
+use crate::test_hooks;
+use anyhow::{ensure, Context, Result};
+use learn::algos::{load_agent_from, serialize_agent, Agent};
 use learn::replay_buffer::{Batch, ReplayBuffer};
 use learn::rng::{substream, SeededRng};
-use learn::tensor_io::{load_tensors, save_tensors, write_atomically};
+use learn::tensor_io::{load_tensors_from, serialize_tensors, write_atomically};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use sim::Env;
@@ -24,8 +27,13 @@ pub static STOP: AtomicBool = AtomicBool::new(false);
 const AGENT_STREAM: u64 = 1;
 const EVAL_SEED_STREAM: u64 = 2;
 
+/// The name of the progress file in a run folder.
+pub const PROGRESS: &str = "progress.csv";
+const PROGRESS_HEADER: &str = "step,wall_s,episodes,episode_return,eval_mean,eval_std,eval_sampled_mean,updates_per_s,metrics";
+
 /// The counters and generator state a checkpoint carries besides the networks and the buffer.
 #[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct LoopState {
     step: u64,
     episodes: u64,
@@ -34,10 +42,41 @@ struct LoopState {
     buffer_next: usize,
     buffer_saved: bool,
     wall_s: f64,
-    last_return: f64,
-    /// Set by a Ctrl-C checkpoint, which does not end the episode: how to rebuild it.
-    #[serde(default)]
+    /// The return of the last finished episode (none before the first ends).
+    last_return: Option<f64>,
+    /// Set by a checkpoint that does not end the episode (Ctrl-C's, and those between the
+    /// regular ones): how to rebuild it.
     mid_episode: Option<EpisodeOrigin>,
+}
+
+/// One evaluation, as the loop reports it.
+pub struct Evaluation {
+    /// Steps done.
+    pub step: u64,
+    /// The return of the last finished episode (NaN before the first ends).
+    pub episode_return: f64,
+    /// Mean and standard deviation of the evaluation returns.
+    pub mean: f64,
+    /// See `mean`.
+    pub std: f64,
+    /// Seconds the evaluation took.
+    pub secs: f64,
+}
+
+/// What the training loop tells as it goes.
+pub trait Report {
+    /// Every 100 steps.
+    fn progress(&mut self, step: u64);
+    /// After each evaluation.
+    fn evaluation(&mut self, e: &Evaluation);
+}
+
+/// How a call of [`Trainer::run`] ended.
+pub enum Outcome {
+    /// All steps done; the final evaluation.
+    Finished(Evaluation),
+    /// Stopped by Ctrl-C after the checkpoint of this step.
+    Interrupted(u64),
 }
 
 /// Where the environment's current episode came from: the seeded reset at `boundary_step` (the
@@ -96,17 +135,33 @@ impl Trainer {
     /// The run in `dir` with the agent and counters of its last checkpoint, read only: nothing in
     /// the folder changes, and the replay buffer is not loaded (what `d2pc eval` needs).
     pub fn at_checkpoint(dir: &Path) -> Result<Self> {
-        Ok(Self::restore_agent(dir)?.0)
+        let cfg = crate::run_dir::config(dir)?;
+        let Some(ck) = Checkpoint::current(dir)? else {
+            anyhow::bail!("{} has no checkpoint yet (the first comes by step {})", dir.display(), cfg.checkpoint_gap_steps().min(cfg.checkpoint_every));
+        };
+        Ok(Self::restore_agent(cfg, dir, &ck)?.0)
     }
 
     /// Continues the run in `dir` from its last checkpoint: the agent, the replay buffer, the
-    /// counters and the episode in progress; `progress.csv` loses any rows past the checkpoint.
+    /// counters and the episode in progress, every file verified against the checkpoint's
+    /// manifest first; `progress.csv` loses any rows past the checkpoint. A run killed before its
+    /// first checkpoint starts again from step 0, which repeats it exactly.
     pub fn resume(dir: &Path) -> Result<Self> {
-        let (mut t, state) = Self::restore_agent(dir)?;
-        let ck = dir.join("checkpoints");
+        let cfg = crate::run_dir::config(dir)?;
+        let Some(ck) = Checkpoint::current(dir)? else {
+            eprintln!("note: {} has no checkpoint yet; the run starts again from step 0", dir.display());
+            truncate_progress(&dir.join(PROGRESS), 0)?;
+            return Self::new(cfg, dir);
+        };
+        let (mut t, state) = Self::restore_agent(cfg, dir, &ck)?;
+        // Nothing trains on a damaged checkpoint: the files resuming does not load are checked too.
+        for name in ["policy.safetensors", "policy.json"] {
+            ck.read(name)?;
+        }
         if state.buffer_saved {
+            let bytes = ck.read("buffer.safetensors")?;
             let mut targets = t.buffer.prepare_restore(state.buffer_len, state.buffer_next)?;
-            load_tensors(&ck.join("buffer.safetensors"), &mut targets).context("cannot restore the replay buffer")?;
+            load_tensors_from(&ck.path("buffer.safetensors"), &bytes, &mut targets).context("cannot restore the replay buffer")?;
         } else if state.step > t.cfg.warmup_steps {
             eprintln!("note: the checkpoint has no replay buffer (--no-buffer-checkpoint); training resumes with an empty one");
         }
@@ -118,30 +173,45 @@ impl Trainer {
             Some(_) => eprintln!("note: without a saved replay buffer the episode in progress at the interruption cannot be rebuilt; a new one starts"),
             None => {}
         }
-        truncate_progress(&dir.join("progress.csv"), t.step)?;
+        truncate_progress(&dir.join(PROGRESS), t.step)?;
         Ok(t)
     }
 
-    /// The run's settings, agent and counters from its last checkpoint, and the checkpoint's state.
-    fn restore_agent(dir: &Path) -> Result<(Self, LoopState)> {
-        let cfg = RunConfig::load(&dir.join("config.toml"))?;
+    /// The run with `cfg`'s settings and the agent and counters of the checkpoint `ck`, and the
+    /// checkpoint's state.
+    fn restore_agent(cfg: RunConfig, dir: &Path, ck: &Checkpoint) -> Result<(Self, LoopState)> {
         let mut t = Self::new(cfg, dir)?;
-        let ck = dir.join("checkpoints");
-        let state_path = ck.join("state.json");
-        let text = std::fs::read_to_string(&state_path).with_context(|| format!("{}: no checkpoint to resume from", state_path.display()))?;
-        let state: LoopState = serde_json::from_str(&text).with_context(|| format!("{}: corrupt checkpoint state", state_path.display()))?;
-        load_agent(t.agent.as_mut(), &ck.join("agent.safetensors")).context("cannot restore the agent")?;
+        let state_path = ck.path("state.json");
+        let state: LoopState = serde_json::from_slice(&ck.read("state.json")?).with_context(|| format!("{}: damaged checkpoint state", state_path.display()))?;
+        ensure!(state.step == ck.step(), "{}: step {}, but the checkpoint's manifest says {}", state_path.display(), state.step, ck.step());
+        let agent = ck.read("agent.safetensors")?;
+        load_agent_from(t.agent.as_mut(), &ck.path("agent.safetensors"), &agent).context("cannot restore the agent")?;
         t.rng = state.rng.clone();
         t.step = state.step;
         t.episodes = state.episodes;
         t.wall_offset = state.wall_s;
-        t.last_return = state.last_return;
+        t.last_return = state.last_return.unwrap_or(f64::NAN);
         Ok((t, state))
     }
 
     /// The run's folder.
     pub fn dir(&self) -> &Path {
         &self.dir
+    }
+
+    /// Sets the folder the run writes to (a new run's, once it is claimed).
+    pub fn set_dir(&mut self, dir: &Path) {
+        self.dir = dir.to_path_buf();
+    }
+
+    /// The run's settings.
+    pub fn config(&self) -> &RunConfig {
+        &self.cfg
+    }
+
+    /// Steps done.
+    pub fn step(&self) -> u64 {
+        self.step
     }
 
     /// The environment seed of the episode starting at `step` after a checkpoint boundary (or the start).
@@ -214,14 +284,20 @@ impl Trainer {
         Ok(results)
     }
 
-    /// Writes a checkpoint; `mid_episode` when the episode goes on after it (Ctrl-C).
+    /// Writes a checkpoint as one unit (`checkpoint`); `mid_episode` when the episode goes on
+    /// after it.
     fn checkpoint(&self, wall_s: f64, mid_episode: bool) -> Result<()> {
-        let ck = self.dir.join("checkpoints");
-        std::fs::create_dir_all(&ck)?;
-        save_agent(self.agent.as_ref(), &ck.join("agent.safetensors"))?;
+        let mut ck = checkpoint::Writer::begin(&self.dir, self.step)?;
+        let agent = serialize_agent(self.agent.as_ref(), &ck.path("agent.safetensors"))?;
+        ck.file("agent.safetensors", &agent)?;
+        drop(agent);
         if self.cfg.buffer_checkpoint {
-            save_tensors(&ck.join("buffer.safetensors"), &self.buffer.tensors(), None)?;
+            let buffer = serialize_tensors(&ck.path("buffer.safetensors"), &self.buffer.tensors(), None)?;
+            ck.file("buffer.safetensors", &buffer)?;
         }
+        let (weights, spec) = self.policy(&ck.path("policy.safetensors"))?;
+        ck.file("policy.safetensors", &weights)?;
+        ck.file("policy.json", &spec)?;
         let state = LoopState {
             step: self.step,
             episodes: self.episodes,
@@ -230,19 +306,17 @@ impl Trainer {
             buffer_next: self.buffer.write_position(),
             buffer_saved: self.cfg.buffer_checkpoint,
             wall_s,
-            last_return: self.last_return,
+            last_return: Some(self.last_return).filter(|r| r.is_finite()),
             mid_episode: mid_episode.then_some(self.origin),
         };
-        self.write_policy(&ck)?;
-        // The state file goes last: a checkpoint without it is incomplete and is not resumed from.
-        write_atomically(&ck.join("state.json"), serde_json::to_string(&state)?.as_bytes())?;
-        Ok(())
+        ck.file("state.json", serde_json::to_string(&state)?.as_bytes())?;
+        ck.commit()
     }
 
-    /// The portable evaluation policy: `policy.safetensors` (the acting networks, PyTorch-style
-    /// names) and `policy.json` (architecture and action mapping), readable with numpy alone
-    /// (`scripts/eval_in_mujoco.py`).
-    fn write_policy(&self, dir: &Path) -> Result<()> {
+    /// The portable evaluation policy: the bytes of `policy.safetensors` (the acting networks,
+    /// PyTorch-style names; `path` names it in errors) and of `policy.json` (architecture and
+    /// action mapping), readable with numpy alone (`scripts/eval_in_mujoco.py`).
+    fn policy(&self, path: &Path) -> Result<(Vec<u8>, Vec<u8>)> {
         use learn::algos::AlgoId;
         let algo = self.agent.algo();
         let (kind, names): (&str, &[&str]) = match algo {
@@ -263,7 +337,7 @@ impl Trainer {
                 serde_json::json!({ "sizes": net.net.sizes(), "hidden_activation": net.net.hidden_activation(), "output_activation": net.net.output_activation() }),
             );
         }
-        save_tensors(&dir.join("policy.safetensors"), &tensors, None)?;
+        let weights = serialize_tensors(path, &tensors, None)?;
         let beta = self.agent.scalars().get("beta").and_then(|b| b.get("beta")).and_then(|b| b.as_f64());
         let n_bins = match &self.cfg.agent {
             learn::algos::AlgoConfig::Sd2pc(c) => Some(c.n_bins),
@@ -287,18 +361,17 @@ impl Trainer {
             "action_high": self.high,
             "action_mapping": "env_action = low + (a + 1) / 2 * (high - low), a in [-1, 1]",
         });
-        write_atomically(&dir.join("policy.json"), serde_json::to_string_pretty(&policy)?.as_bytes())?;
-        Ok(())
+        Ok((weights, serde_json::to_string_pretty(&policy)?.into_bytes()))
     }
 
-    /// Runs to `cfg.steps` (or until Ctrl-C), writing `progress.csv` and checkpoints. `log` gets a
-    /// line per evaluation; `tick` gets `(step, total steps, last evaluation mean)` every 100 steps.
-    pub fn run(&mut self, log: &mut dyn FnMut(&str), tick: &mut dyn FnMut(u64, u64, f64)) -> Result<()> {
-        let progress_path = self.dir.join("progress.csv");
-        let new_file = !progress_path.exists();
-        let mut progress = std::fs::OpenOptions::new().create(true).append(true).open(&progress_path)?;
-        if new_file {
-            writeln!(progress, "step,wall_s,episodes,episode_return,eval_mean,eval_std,eval_sampled_mean,updates_per_s,metrics")?;
+    /// Runs to `cfg.steps` (or until Ctrl-C), writing `progress.csv` and checkpoints: regular
+    /// ones every `checkpoint_every` steps, and between them at most every
+    /// [`RunConfig::checkpoint_gap_steps`] steps and `max_minutes_between_checkpoints`.
+    pub fn run(&mut self, report: &mut dyn Report) -> Result<Outcome> {
+        let progress_path = self.dir.join(PROGRESS);
+        let mut progress = std::fs::OpenOptions::new().create(true).append(true).open(&progress_path).with_context(|| format!("cannot open {}", progress_path.display()))?;
+        if progress.metadata()?.len() == 0 {
+            progress.write_all(format!("{PROGRESS_HEADER}\n").as_bytes())?;
         }
         let start = Instant::now();
         let mut batch = Batch::default();
@@ -309,8 +382,11 @@ impl Trainer {
         let (mut updates, mut update_time, mut last_metrics) = (0u64, 0.0f64, Vec::new());
         let batch_size = self.cfg.agent.common().batch_size;
         let act_dim = self.env.action_dim();
-        let mut last_eval = f64::NAN;
+        let (gap_steps, gap_secs) = (self.cfg.checkpoint_gap_steps(), self.cfg.max_minutes_between_checkpoints * 60.0);
+        let (mut checkpointed_step, mut checkpointed_at) = (self.step, Instant::now());
+        let mut last_eval = None;
         while self.step < self.cfg.steps {
+            test_hooks::abort_if("step", self.step);
             self.agent.on_env_step(self.step);
             let action: Vec<f32> = if self.step < self.cfg.warmup_steps {
                 (0..act_dim).map(|_| self.rng.random_range(-1.0f32..=1.0)).collect()
@@ -340,6 +416,7 @@ impl Trainer {
             let wall = self.wall_offset + start.elapsed().as_secs_f64();
             let stop = STOP.load(Ordering::SeqCst);
             if self.step % self.cfg.eval_every == 0 || self.step == self.cfg.steps {
+                let t0 = Instant::now();
                 let returns = self.evaluate(self.cfg.eval_episodes, false)?;
                 let (mean, std) = crate::stats::mean_and_std(&returns);
                 // SD2PC's argmax policy has no zero-action bin with an even N; its sampled policy
@@ -350,62 +427,76 @@ impl Trainer {
                 } else {
                     String::new()
                 };
-                last_eval = mean;
                 let ups = if update_time > 0.0 { updates as f64 / update_time } else { 0.0 };
                 let metrics: Vec<String> = last_metrics.iter().map(|(k, v)| format!("{k}={v:.6}")).collect();
-                writeln!(progress, "{},{wall:.1},{},{:.3},{mean:.3},{std:.3},{sampled},{ups:.1},{}", self.step, self.episodes, self.last_return, metrics.join(";"))?;
-                progress.flush()?;
-                log(&format!(
-                    "step {:>8}/{}  {:.0} steps/s  episode return {:.1}  eval {mean:.1} ± {std:.1}",
-                    self.step,
-                    self.cfg.steps,
-                    self.step as f64 / wall.max(1e-9),
-                    self.last_return,
-                ));
+                let row = format!("{},{wall:.1},{},{:.3},{mean:.3},{std:.3},{sampled},{ups:.1},{}\n", self.step, self.episodes, self.last_return, metrics.join(";"));
+                append_row(&mut progress, &row, self.step).with_context(|| format!("cannot write {}", progress_path.display()))?;
+                let e = Evaluation { step: self.step, episode_return: self.last_return, mean, std, secs: t0.elapsed().as_secs_f64() };
+                report.evaluation(&e);
+                last_eval = Some(e);
             }
+            let gap_reached = self.step - checkpointed_step >= gap_steps || checkpointed_at.elapsed().as_secs_f64() >= gap_secs;
             if self.step % self.cfg.checkpoint_every == 0 || self.step == self.cfg.steps {
                 self.checkpoint(wall, false)?;
                 // A regular checkpoint ends the episode (as a truncation): a run resumed from it
                 // starts from the same seeded reset as the uninterrupted one.
                 obs = self.reset_at_boundary()?;
                 episode_return = 0.0;
-            } else if stop {
+                (checkpointed_step, checkpointed_at) = (self.step, Instant::now());
+            } else if stop || gap_reached {
                 self.checkpoint(wall, true)?;
+                (checkpointed_step, checkpointed_at) = (self.step, Instant::now());
             }
             if self.step % 100 == 0 {
-                tick(self.step, self.cfg.steps, last_eval);
+                report.progress(self.step);
             }
             if stop {
-                log(&format!("interrupted: checkpoint written at step {}", self.step));
-                return Ok(());
+                return Ok(Outcome::Interrupted(self.step));
             }
         }
-        Ok(())
+        // The loop ends on an evaluation (at `steps`), unless the run was already complete.
+        Ok(Outcome::Finished(last_eval.unwrap_or(Evaluation { step: self.step, episode_return: self.last_return, mean: f64::NAN, std: f64::NAN, secs: 0.0 })))
     }
 }
 
-/// Refuses to start a run in a folder that already holds one.
-pub fn check_fresh_dir(dir: &Path, force: bool) -> Result<()> {
-    if dir.join("config.toml").exists() && !force {
-        bail!("{} already holds a run: use --resume to continue it or --force to overwrite it", dir.display());
+/// Appends one whole row to progress.csv in a single write, flushed: a kill leaves the file
+/// ending in a complete row (or, on a failing disk, a partial last one that resuming drops).
+fn append_row(progress: &mut std::fs::File, row: &str, step: u64) -> std::io::Result<()> {
+    if test_hooks::armed("progress.csv:cut", step) {
+        progress.write_all(&row.as_bytes()[..1])?;
+        std::process::abort();
     }
-    if force && dir.exists() {
-        std::fs::remove_dir_all(dir).with_context(|| format!("cannot clear {}", dir.display()))?;
-    }
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    Ok(())
+    progress.write_all(row.as_bytes())?;
+    progress.flush()
 }
 
-/// Drops the rows of `progress.csv` written after the checkpoint at `step` (a killed run may have
-/// evaluated past its last checkpoint; the resumed run writes those rows again).
+/// Keeps the header and the rows of `progress.csv` up to the checkpoint at `step` (a killed run may
+/// have evaluated past its last checkpoint; the resumed run writes those rows again), and drops a
+/// partial last row that a kill in the middle of a write may leave. A malformed row before the
+/// end is an error naming its line: nothing is silently dropped from the middle of the file.
 fn truncate_progress(path: &Path, step: u64) -> Result<()> {
-    let Ok(text) = std::fs::read_to_string(path) else { return Ok(()) };
-    let kept: Vec<&str> = text
-        .lines()
-        .enumerate()
-        .filter(|(i, line)| *i == 0 || line.split(',').next().and_then(|s| s.parse::<u64>().ok()).is_some_and(|s| s <= step))
-        .map(|(_, l)| l)
-        .collect();
-    write_atomically(path, (kept.join("\n") + "\n").as_bytes())?;
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
+    };
+    let columns = PROGRESS_HEADER.split(',').count();
+    let mut kept = format!("{PROGRESS_HEADER}\n");
+    let mut lines = text.split_inclusive('\n').enumerate().peekable();
+    if let Some((_, header)) = lines.next() {
+        ensure!(header.trim_end() == PROGRESS_HEADER, "{}: the header is `{}`, expected `{PROGRESS_HEADER}`", path.display(), header.trim_end());
+    }
+    while let Some((i, line)) = lines.next() {
+        let last = lines.peek().is_none();
+        let row = line.strip_suffix('\n');
+        let row_step = row.filter(|r| r.split(',').count() == columns).and_then(|r| r.split(',').next()?.parse::<u64>().ok());
+        match row_step {
+            Some(s) if s <= step => kept.push_str(line),
+            Some(_) => {}
+            None if last => {} // cut by a kill while it was written
+            None => anyhow::bail!("{} line {}: `{}` is not a complete row of {columns} columns", path.display(), i + 1, line.trim_end()),
+        }
+    }
+    write_atomically(path, kept.as_bytes())?;
     Ok(())
 }

@@ -1,52 +1,15 @@
 //! End-to-end tests of `d2pc train` and `d2pc eval`: a run killed with SIGKILL and resumed from its
 //! last checkpoint reproduces the uninterrupted run's numbers exactly; an existing run folder is
 //! refused; unknown tasks, algorithms and settings are named; a corrupt or mismatched checkpoint is
-//! a clear error and is left as it was; Ctrl-C checkpoints and exits cleanly, and the run resumed
-//! from that checkpoint (taken mid-episode, on the Hopper) also matches the uninterrupted one.
+//! a clear error and is left as it was; Ctrl-C checkpoints and exits with 130 and the command that
+//! resumes, and the run resumed from that checkpoint (taken mid-episode, on the Hopper) also
+//! matches the uninterrupted one. (`run_safety.rs` kills runs at every instant that matters.)
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::*;
+use std::path::Path;
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
-
-fn d2pc() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_d2pc"))
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("d2pc-e2e-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-const SMALL: [&str; 4] = ["--set", "hidden=[32, 32]", "--set", "batch_size=32"];
-
-fn train_args(dir: &Path, steps: &str) -> Vec<String> {
-    train_args_on("inverted_double_pendulum", dir, steps)
-}
-
-fn train_args_on(env: &str, dir: &Path, steps: &str) -> Vec<String> {
-    let mut a: Vec<String> = ["train", "--env", env, "--algo", "td3", "--steps", steps, "--warmup-steps", "300", "--eval-every", "250", "--eval-episodes", "2", "--checkpoint-every", "500", "--run-dir"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    a.push(dir.display().to_string());
-    a.extend(SMALL.iter().map(|s| s.to_string()));
-    a
-}
-
-/// The deterministic columns of progress.csv (all but wall time and update rate).
-fn deterministic_rows(dir: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(dir.join("progress.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let keep: Vec<usize> = (0..header.len()).filter(|&i| header[i] != "wall_s" && header[i] != "updates_per_s").collect();
-    lines
-        .map(|l| {
-            let c: Vec<&str> = l.split(',').collect();
-            keep.iter().map(|&i| c[i]).collect::<Vec<_>>().join(",")
-        })
-        .collect()
-}
 
 #[test]
 fn killed_and_resumed_run_matches_the_uninterrupted_one() {
@@ -89,13 +52,13 @@ fn killed_and_resumed_run_matches_the_uninterrupted_one() {
 #[test]
 fn existing_run_folder_is_refused() {
     let dir = tmp("exists");
-    assert!(d2pc().args(train_args(&dir, "10")).output().unwrap().status.success());
-    let out = d2pc().args(train_args(&dir, "10")).output().unwrap();
+    run_ok(&train_args(&dir, "310"));
+    let out = d2pc().args(train_args(&dir, "310")).output().unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--resume"));
-    let mut forced = train_args(&dir, "10");
+    let mut forced = train_args(&dir, "310");
     forced.push("--force".into());
-    assert!(d2pc().args(forced).output().unwrap().status.success());
+    run_ok(&forced);
 }
 
 #[test]
@@ -110,6 +73,7 @@ fn bad_names_are_listed() {
     let out = d2pc().args(["train", "--env", "hopper", "--algo", "sd2pc", "--set", "learning_speed=3", "--run-dir", dir.to_str().unwrap()]).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("learning_speed"), "{err}");
+    assert!(err.contains("policy_lr") && err.contains("target_entropy") && err.contains("--print-config"), "the valid keys are listed: {err}");
 }
 
 #[test]
@@ -130,20 +94,6 @@ fn corrupt_checkpoint_is_a_clear_error_and_is_kept() {
     assert_eq!(std::fs::read(&agent).unwrap(), b"garbage");
 }
 
-/// Every file of the run folder with its bytes.
-fn snapshot(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
-    let mut files = Vec::new();
-    let mut todo = vec![dir.to_path_buf()];
-    while let Some(d) = todo.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() { todo.push(p) } else { files.push((p.clone(), std::fs::read(&p).unwrap())) }
-        }
-    }
-    files.sort();
-    files
-}
-
 #[test]
 fn mismatched_checkpoint_is_a_clear_error_and_is_kept() {
     let dir = tmp("mismatch");
@@ -160,15 +110,6 @@ fn mismatched_checkpoint_is_a_clear_error_and_is_kept() {
     assert!(snapshot(&dir) == before, "a failed resume changed the run folder");
 }
 
-/// Polls `done` until it holds, failing after two minutes.
-fn wait_until(what: &str, mut done: impl FnMut() -> bool) {
-    let start = Instant::now();
-    while !done() {
-        assert!(start.elapsed() < Duration::from_secs(120), "waited two minutes for {what}");
-        std::thread::sleep(Duration::from_millis(5));
-    }
-}
-
 /// Waits until the run's progress.csv has an evaluation row past `step`.
 fn wait_for_row_after(dir: &Path, step: u64) {
     wait_until(&format!("an evaluation after step {step}"), || {
@@ -183,7 +124,8 @@ fn interrupt_and_checkpoint_step(child: std::process::Child, dir: &Path) -> u64 
     assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "Ctrl-C is a clean exit: {err}");
+    assert_eq!(out.status.code(), Some(130), "Ctrl-C exits with 128 + SIGINT: {err}");
+    assert!(err.contains(&format!("resume with: d2pc train --resume {}", dir.display())), "{err}");
     let said: u64 = err.split("interrupted: checkpoint written at step ").nth(1).and_then(|r| r.split_whitespace().next()).expect("the interruption is reported").parse().unwrap();
     let state: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("checkpoints/state.json")).unwrap()).unwrap();
     assert_eq!(state["step"], said);
@@ -219,21 +161,21 @@ fn ctrl_c_checkpoints_mid_episode_and_the_resumed_run_matches_the_uninterrupted_
 #[test]
 fn settings_come_from_the_protocol_then_the_config_file_then_the_options_then_set() {
     let first = tmp("config-source");
-    let mut args = train_args(&first, "300");
+    let mut args = train_args(&first, "400");
     args.extend(["--seed", "7", "--set", "tau=0.01"].map(String::from));
-    assert!(d2pc().args(&args).output().unwrap().status.success());
+    run_ok(&args);
     let file = first.join("config.toml");
 
     let second = tmp("config-use");
     let out = d2pc()
-        .args(["train", "--config", file.to_str().unwrap(), "--steps", "200", "--set", "batch_size=16", "--run-dir", second.to_str().unwrap()])
+        .args(["train", "--config", file.to_str().unwrap(), "--steps", "350", "--set", "batch_size=16", "--run-dir", second.to_str().unwrap()])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let cfg: toml::Value = toml::from_str(&std::fs::read_to_string(second.join("config.toml")).unwrap()).unwrap();
     assert_eq!(cfg["env"].as_str(), Some("inverted_double_pendulum"), "the file's task");
     assert_eq!(cfg["seed"].as_integer(), Some(7), "the file's seed, not --seed's default");
-    assert_eq!(cfg["steps"].as_integer(), Some(200), "--steps over the file");
+    assert_eq!(cfg["steps"].as_integer(), Some(350), "--steps over the file");
     assert_eq!(cfg["warmup_steps"].as_integer(), Some(300), "the file's warm-up, not the protocol's");
     assert_eq!(cfg["agent"]["common"]["tau"].as_float(), Some(0.01), "the file's --set");
     assert_eq!(cfg["agent"]["common"]["batch_size"].as_integer(), Some(16), "--set over the file");

@@ -9,7 +9,8 @@
 //! - [`soft_update`]: Polyak averaging and copies of parameter vectors.
 //! - [`replay_buffer`]: the preallocated struct-of-arrays transition buffer.
 //! - [`rng`]: the one seeded generator type.
-//! - [`tensor_io`]: safetensors save/load with shape and name checks.
+//! - [`tensor_io`]: safetensors save/load with shape, name and finiteness checks.
+//! - [`settings`]: self-describing settings structs and the range checks of every configuration.
 //! - [`real`]: the scalar trait (`f32` for training, `f64` for gradient checks).
 //! - [`vector_isa`]: run-time choice of AVX-512 / AVX2 variants of the hot element-wise loops.
 //! - [`bins`]: the `N`-bin grid of the decomposed policies; [`entropy`]: entropy with probability transfer.
@@ -35,6 +36,7 @@ pub mod nn;
 pub mod real;
 pub mod replay_buffer;
 pub mod rng;
+pub mod settings;
 pub mod soft_update;
 pub mod tensor_io;
 pub mod vector_isa;

@@ -1,7 +1,8 @@
 //! Saving and loading `f32` tensors in the safetensors format (readable by numpy and PyTorch tools).
 //!
-//! Files are written to a temporary name and renamed, so a crash never leaves half a file.
-//! Loading checks every expected tensor's presence, dtype and shape and names the first that differs.
+//! Files are written to a temporary name and renamed, so a crash never leaves half a file (or
+//! serialised to bytes, for a writer that checksums them). Loading checks every expected tensor's
+//! presence, dtype, shape and finiteness and names the first that is wrong.
 
 use crate::error::{Error, Result};
 use crate::nn::Mlp;
@@ -20,6 +21,15 @@ pub type TensorMut<'a> = (String, Vec<usize>, &'a mut [f32]);
 /// If a tensor's data length is not the product of its shape.
 #[track_caller]
 pub fn save_tensors(path: &Path, tensors: &[TensorRef<'_>], metadata: Option<HashMap<String, String>>) -> Result<()> {
+    write_atomically(path, &serialize_tensors(path, tensors, metadata)?)
+}
+
+/// The safetensors bytes of `tensors` (and optional string metadata); `path` names the file in errors.
+///
+/// # Panics
+/// If a tensor's data length is not the product of its shape.
+#[track_caller]
+pub fn serialize_tensors(path: &Path, tensors: &[TensorRef<'_>], metadata: Option<HashMap<String, String>>) -> Result<Vec<u8>> {
     let bytes: Vec<(String, Vec<usize>, Vec<u8>)> = tensors
         .iter()
         .map(|(name, shape, data)| {
@@ -31,9 +41,7 @@ pub fn save_tensors(path: &Path, tensors: &[TensorRef<'_>], metadata: Option<Has
         .iter()
         .map(|(name, shape, b)| (name.clone(), TensorView::new(Dtype::F32, shape.clone(), b).expect("shape and byte length agree")))
         .collect();
-    let serialised = safetensors::tensor::serialize(views, metadata)
-        .map_err(|e| Error::Safetensors { path: path.to_path_buf(), reason: e.to_string() })?;
-    write_atomically(path, &serialised)
+    safetensors::tensor::serialize(views, metadata).map_err(|e| Error::Safetensors { path: path.to_path_buf(), reason: e.to_string() })
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
@@ -51,13 +59,19 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::rename(&tmp, path).map_err(io)
 }
 
-/// Reads `path` and fills every target, after checking all names, dtypes and shapes first
-/// (so a mismatch leaves every destination untouched). Returns the file's metadata.
+/// Reads `path` and fills every target, after checking all names, dtypes, shapes and values
+/// first (so a mismatch or a non-finite value leaves every destination untouched). Returns the
+/// file's metadata.
 pub fn load_tensors(path: &Path, targets: &mut [TensorMut<'_>]) -> Result<HashMap<String, String>> {
     let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    load_tensors_from(path, &bytes, targets)
+}
+
+/// [`load_tensors`] from the file's bytes, already read; `path` names the file in errors.
+pub fn load_tensors_from(path: &Path, bytes: &[u8], targets: &mut [TensorMut<'_>]) -> Result<HashMap<String, String>> {
     let bad = |reason: String| Error::Safetensors { path: path.to_path_buf(), reason };
-    let (_, meta) = safetensors::SafeTensors::read_metadata(&bytes).map_err(|e| bad(e.to_string()))?;
-    let file = safetensors::SafeTensors::deserialize(&bytes).map_err(|e| bad(e.to_string()))?;
+    let (_, meta) = safetensors::SafeTensors::read_metadata(bytes).map_err(|e| bad(e.to_string()))?;
+    let file = safetensors::SafeTensors::deserialize(bytes).map_err(|e| bad(e.to_string()))?;
     let mut views = Vec::with_capacity(targets.len());
     for (name, shape, dst) in targets.iter() {
         debug_assert_eq!(shape.iter().product::<usize>(), dst.len());
@@ -74,6 +88,10 @@ pub fn load_tensors(path: &Path, targets: &mut [TensorMut<'_>]) -> Result<HashMa
                 expected: shape.clone(),
                 dtype: format!("{:?}", view.dtype()),
             });
+        }
+        // Nothing trains on a NaN or an infinity: a checkpoint holding one is refused here.
+        if let Some(i) = view.data().chunks_exact(4).position(|c| !f32::from_le_bytes([c[0], c[1], c[2], c[3]]).is_finite()) {
+            return Err(Error::NonFinite { what: format!("{}: tensor `{name}` (element {i})", path.display()) });
         }
         views.push(view);
     }

@@ -37,8 +37,10 @@ pub trait Env: Send {
     fn dt(&self) -> f64;
     /// Starts an episode; `Some(seed)` reseeds the reset-noise generator, `None` keeps its stream.
     fn reset(&mut self, seed: Option<u64>) -> Result<(Vec<f64>, Info)>;
-    /// Applies `action` for one control step. A wrong length or a non-finite entry is an error
-    /// and nothing is simulated.
+    /// Applies `action` for one control step. A wrong length, a non-finite entry or one whose
+    /// square overflows (the control cost) is an error and nothing is simulated. A step that
+    /// diverges terminates the episode with `info["diverged"] = 1`; stepping again before a reset
+    /// is an error.
     fn step(&mut self, action: &[f64]) -> Result<Step>;
 }
 
@@ -137,6 +139,14 @@ pub(crate) fn check_action(task: &str, action: &[f64], expected: usize) -> Resul
     }
     if let Some(i) = action.iter().position(|a| !a.is_finite()) {
         return Err(Error::BadInput { what: format!("{task}: action"), reason: format!("element {i} is {}, expected a finite number", action[i]) });
+    }
+    // The control cost squares the unclipped action: it must stay finite.
+    let mut cost = 0.0;
+    if let Some(i) = action.iter().position(|a| {
+        cost += a * a;
+        !cost.is_finite()
+    }) {
+        return Err(Error::BadInput { what: format!("{task}: action"), reason: format!("element {i} is {:e}: its square (the control cost) overflows, expected entries of magnitude below 1e150", action[i]) });
     }
     Ok(())
 }

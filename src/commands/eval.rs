@@ -11,21 +11,22 @@ pub struct EvalArgs {
     /// A run folder, or its `checkpoints` folder.
     pub run: PathBuf,
     /// Episodes to evaluate.
-    #[arg(long, default_value_t = 10)]
-    pub episodes: usize,
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true)]
+    pub episodes: u64,
 }
 
 /// Runs `d2pc eval`: prints one JSON line with the mean, the standard deviation, each return and
 /// each episode's length.
-/// Reads the run and writes nothing, so it can score a run that is still training.
+/// Reads the run and writes nothing, so it can score a run that is still training (from its
+/// first checkpoint on).
 pub fn run(args: EvalArgs) -> Result<()> {
-    let is_checkpoint = !args.run.join("config.toml").exists() && args.run.join("state.json").exists();
+    let is_checkpoint = args.run.file_name().is_some_and(|n| n == crate::checkpoint::LINK) && !args.run.join(crate::run_dir::CONFIG).exists();
     let run = match args.run.parent() {
         Some(parent) if is_checkpoint => parent,
         _ => args.run.as_path(),
     };
     let mut trainer = Trainer::at_checkpoint(run)?;
-    let episodes = trainer.evaluate_episodes(args.episodes, false)?;
+    let episodes = trainer.evaluate_episodes(args.episodes as usize, false)?;
     let (returns, lengths): (Vec<f64>, Vec<usize>) = episodes.into_iter().unzip();
     let (mean, std) = crate::stats::mean_and_std(&returns);
     println!("{}", serde_json::json!({ "episodes": returns.len(), "mean": mean, "std": std, "returns": returns, "lengths": lengths }));

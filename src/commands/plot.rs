@@ -1,7 +1,8 @@
 //! `d2pc plot`: evaluation return against steps, one line per algorithm (mean over seeds with a
-//! ±1 standard deviation band), one panel per task; written as SVG and PNG.
+//! ±1 standard deviation band), one panel per task; written as SVG and PNG. Runs of different
+//! lengths (a killed or running run beside finished ones) are drawn over the steps they cover,
+//! with a warning for each run that is incomplete.
 
-use crate::run_config::RunConfig;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use plotters::prelude::*;
@@ -31,25 +32,43 @@ pub struct PlotArgs {
 struct Curve {
     env: String,
     algo: String,
+    seed: u64,
     points: Vec<(u64, f64)>,
 }
 
+/// Reads a run's curve; warns when the run is incomplete (killed, or still running).
 fn read_curve(dir: &Path) -> Result<Curve> {
-    let cfg = RunConfig::load(&dir.join("config.toml"))?;
-    let text = std::fs::read_to_string(dir.join("progress.csv")).with_context(|| format!("{}: no progress.csv", dir.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).with_context(|| format!("{}: progress.csv has no `{name}` column", dir.display()));
-    let (step, eval) = (col("step")?, col("eval_mean")?);
+    let cfg = crate::run_dir::config(dir)?;
+    let path = dir.join(crate::trainer::PROGRESS);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
+    };
     let mut points = Vec::new();
-    for l in lines {
-        let c: Vec<&str> = l.split(',').collect();
-        let (Some(s), Some(e)) = (c.get(step).and_then(|v| v.parse().ok()), c.get(eval).and_then(|v| v.parse().ok())) else {
-            bail!("{}: malformed progress.csv line `{l}`", dir.display());
-        };
-        points.push((s, e));
+    let mut lines = text.split_inclusive('\n').enumerate();
+    if let Some((_, header)) = lines.next() {
+        let header: Vec<&str> = header.trim_end().split(',').collect();
+        let col = |name: &str| header.iter().position(|h| *h == name).with_context(|| format!("{}: no `{name}` column", path.display()));
+        let (step, eval) = (col("step")?, col("eval_mean")?);
+        for (i, line) in lines {
+            let Some(row) = line.strip_suffix('\n') else {
+                eprintln!("warning: {}: the last line is incomplete (the run was stopped while writing it); it is left out", path.display());
+                break;
+            };
+            let c: Vec<&str> = row.split(',').collect();
+            let (Some(s), Some(e)) = (c.get(step).and_then(|v| v.parse().ok()), c.get(eval).and_then(|v| v.parse().ok())) else {
+                bail!("{} line {}: malformed row `{row}`", path.display(), i + 1);
+            };
+            points.push((s, e));
+        }
     }
-    Ok(Curve { env: cfg.env, algo: cfg.agent.algo().name().to_string(), points })
+    match points.last() {
+        None => eprintln!("warning: {} has no evaluation yet (of {} steps); it is left out of the curves and the table", dir.display(), cfg.steps),
+        Some(&(s, _)) if s < cfg.steps => eprintln!("warning: {} is incomplete: evaluated to step {s} of {}; its curve ends there", dir.display(), cfg.steps),
+        Some(_) => {}
+    }
+    Ok(Curve { env: cfg.env, algo: cfg.agent.algo().name().to_string(), seed: cfg.seed, points })
 }
 
 fn collect_runs(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
@@ -71,14 +90,16 @@ fn collect_runs(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-/// Mean and standard deviation over seeds at the steps every seed reached.
+/// Mean and standard deviation at each evaluated step, over the runs that reached it.
 fn aggregate(curves: &[&Curve]) -> Vec<(f64, f64, f64)> {
-    let len = curves.iter().map(|c| c.points.len()).min().unwrap_or(0);
-    (0..len)
-        .map(|i| {
-            let values: Vec<f64> = curves.iter().map(|c| c.points[i].1).collect();
+    let mut at: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
+    for (s, v) in curves.iter().flat_map(|c| &c.points) {
+        at.entry(*s).or_default().push(*v);
+    }
+    at.into_iter()
+        .map(|(s, values)| {
             let (mean, sd) = crate::stats::mean_and_std(&values);
-            (curves[0].points[i].0 as f64, mean, sd)
+            (s as f64, mean, sd)
         })
         .collect()
 }
@@ -86,7 +107,10 @@ fn aggregate(curves: &[&Curve]) -> Vec<(f64, f64, f64)> {
 /// Runs `d2pc plot`.
 pub fn run(args: PlotArgs) -> Result<()> {
     let runs = collect_runs(&args.runs)?;
-    let curves: Vec<Curve> = runs.iter().map(|r| read_curve(r)).collect::<Result<_>>()?;
+    let curves: Vec<Curve> = runs.iter().map(|r| read_curve(r)).filter(|c| c.as_ref().map_or(true, |c| !c.points.is_empty())).collect::<Result<_>>()?;
+    if curves.is_empty() {
+        bail!("none of the {} runs has an evaluation yet", runs.len());
+    }
     // task -> algo -> seeds
     let mut groups: BTreeMap<&str, BTreeMap<&str, Vec<&Curve>>> = BTreeMap::new();
     for c in &curves {
@@ -106,8 +130,9 @@ pub fn run(args: PlotArgs) -> Result<()> {
     Ok(())
 }
 
-/// The Markdown summary of `d2pc plot --table`: one row per task and algorithm, seeds in the
-/// order of their run folders; "final" is each seed's last evaluation.
+/// The Markdown summary of `d2pc plot --table`: one row per task and algorithm, runs in the
+/// order of their run folders; "seeds" counts distinct seeds (a seed run twice counts once, with
+/// a warning); "final" is each run's last evaluation.
 fn table(groups: &BTreeMap<&str, BTreeMap<&str, Vec<&Curve>>>, threshold: Option<f64>) -> String {
     let list = |v: Vec<String>| v.join(", ");
     let first_col = threshold.map(|t| format!(" first evaluation ≥ {t} (per seed) |")).unwrap_or_default();
@@ -115,6 +140,10 @@ fn table(groups: &BTreeMap<&str, BTreeMap<&str, Vec<&Curve>>>, threshold: Option
     out += &format!("| --- | --- | ---: |{} --- | ---: | --- | --- |\n", if threshold.is_some() { " --- |" } else { "" });
     for (task, algos) in groups {
         for (algo, curves) in algos {
+            let seeds: std::collections::BTreeSet<u64> = curves.iter().map(|c| c.seed).collect();
+            if seeds.len() < curves.len() {
+                eprintln!("warning: {task} {algo}: {} runs of {} seeds (some seed has more than one run)", curves.len(), seeds.len());
+            }
             let last: Vec<(u64, f64)> = curves.iter().filter_map(|c| c.points.last().copied()).collect();
             let finals: Vec<f64> = last.iter().map(|p| p.1).collect();
             let mean = finals.iter().sum::<f64>() / finals.len().max(1) as f64;
@@ -130,7 +159,7 @@ fn table(groups: &BTreeMap<&str, BTreeMap<&str, Vec<&Curve>>>, threshold: Option
             let best = curves.iter().map(|c| format!("{:.1}", c.points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max)));
             out += &format!(
                 "| {task} | {algo} | {} |{} {} | {mean:.1} ± {sd} | {} | {} |\n",
-                curves.len(),
+                seeds.len(),
                 first.unwrap_or_default(),
                 list(last.iter().map(|p| p.0.to_string()).collect()),
                 list(finals.iter().map(|v| format!("{v:.1}")).collect()),

@@ -8,11 +8,18 @@
 //! last action. With `qpos` and `qvel` the whole
 //! state is set (solver warm start and contact caches cleared); with `action` one control step is
 //! taken from there (or from the current state when no state is given). A line that is not valid
-//! JSON, or has wrong lengths or non-finite numbers, is reported on standard error with its line
-//! number, and the command exits with an error: nothing is skipped or answered out of order.
+//! JSON, or has wrong lengths, non-finite numbers, numbers the simulator cannot hold (beyond f32)
+//! or an action whose control cost overflows, is reported on standard error with its line number,
+//! and the command exits with an error: nothing is skipped or answered out of order.
+//!
+//! No answer carries a non-finite number. A step that diverges (a non-finite state, or one beyond
+//! MuJoCo's 1e10 bound) is answered with `terminated: true`, `info: {"diverged": 1}`, a zero
+//! observation and reward, and the state the step started from; after it only a request that sets
+//! a state is accepted.
 
 use anyhow::{anyhow, bail, Context, Result};
 use serde::Deserialize;
+use serde_json::Value;
 use sim::TaskSpec;
 use std::io::{BufRead, Write};
 
@@ -31,6 +38,7 @@ pub fn run(env: &str) -> Result<()> {
     let mut env = sim::tasks::make_task(spec)?;
     let stdin = std::io::stdin();
     let mut out = std::io::stdout().lock();
+    let mut diverged_at = None;
     for (i, line) in stdin.lock().lines().enumerate() {
         let n = i + 1;
         let line = line.with_context(|| format!("line {n}: cannot read standard input"))?;
@@ -39,23 +47,45 @@ pub fn run(env: &str) -> Result<()> {
         }
         let request: Request = serde_json::from_str(&line).map_err(|e| anyhow!("line {n}: invalid request: {e}"))?;
         match (&request.qpos, &request.qvel) {
-            (Some(q), Some(v)) => env.world_mut().set_state(q, v).map_err(|e| anyhow!("line {n}: {e}"))?,
+            (Some(q), Some(v)) => env.set_state(q, v).map_err(|e| anyhow!("line {n}: {e}"))?,
             (None, None) => {}
             _ => bail!("line {n}: give both `qpos` and `qvel`, or neither"),
         }
+        if env.diverged() {
+            let at = diverged_at.map_or(String::new(), |k| format!(" at line {k}"));
+            bail!("line {n}: the episode diverged{at}; give `qpos` and `qvel` to set a state before continuing");
+        }
+        let (qpos, qvel) = (env.world().qpos(), env.world().qvel());
         let answer = match &request.action {
             Some(a) => {
                 let step = env.step(a).map_err(|e| anyhow!("line {n}: {e}"))?;
-                let w = env.world();
-                serde_json::json!({ "qpos": w.qpos(), "qvel": w.qvel(), "obs": step.obs, "reward": step.reward, "terminated": step.terminated, "info": step.info })
+                // A diverged step has no state to report: it answers the one it started from.
+                let (qpos, qvel) = if env.diverged() {
+                    diverged_at = Some(n);
+                    (qpos, qvel)
+                } else {
+                    (env.world().qpos(), env.world().qvel())
+                };
+                serde_json::json!({ "qpos": qpos, "qvel": qvel, "obs": step.obs, "reward": step.reward, "terminated": step.terminated, "info": step.info })
             }
-            None => {
-                let w = env.world();
-                serde_json::json!({ "qpos": w.qpos(), "qvel": w.qvel(), "obs": env.observe() })
-            }
+            None => serde_json::json!({ "qpos": qpos, "qvel": qvel, "obs": env.observe() }),
         };
+        // serde_json writes a NaN or an infinity as `null`: none may reach the answer.
+        if let Some(path) = first_null(&answer, String::new()) {
+            bail!("line {n}: the answer's `{path}` is not a finite number (a bug in the simulator: please report it with this line)");
+        }
         writeln!(out, "{answer}")?;
         out.flush()?;
     }
     Ok(())
+}
+
+/// The path of the first `null` in `v` (where a non-finite number went), if any.
+fn first_null(v: &Value, path: String) -> Option<String> {
+    match v {
+        Value::Null => Some(path),
+        Value::Array(a) => a.iter().enumerate().find_map(|(i, x)| first_null(x, format!("{path}[{i}]"))),
+        Value::Object(o) => o.iter().find_map(|(k, x)| first_null(x, if path.is_empty() { k.clone() } else { format!("{path}.{k}") })),
+        _ => None,
+    }
 }

@@ -17,18 +17,20 @@ use crate::rng::SeededRng;
 use faer::Par;
 use serde::{Deserialize, Serialize};
 
-/// D3PC's hyperparameters (Table 2).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct D3pcConfig {
-    /// Shared settings.
-    pub common: CommonConfig,
-    /// Decomposed Q learning rate λ_d (default: 1e-3; 3e-4 for Humanoid and Ant).
-    pub qd_lr: f64,
-    /// Bins per dimension N (default: 20).
-    pub n_bins: usize,
-    /// Exploration (default: ε-Gaussian with ε = 0.05, σ = 0.05).
-    pub exploration: BinExploration,
+crate::described! {
+    /// D3PC's hyperparameters (Table 2).
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields, default)]
+    pub struct D3pcConfig {
+        /// Shared settings.
+        pub common: CommonConfig,
+        /// Decomposed Q learning rate λ_d (default: 1e-3; 3e-4 for Humanoid and Ant).
+        pub qd_lr: f64,
+        /// Bins per dimension N (default: 20).
+        pub n_bins: usize,
+        /// Exploration (default: ε-Gaussian with ε = 0.05, σ = 0.05).
+        pub exploration: BinExploration,
+    }
 }
 
 impl Default for D3pcConfig {
@@ -41,6 +43,16 @@ impl D3pcConfig {
     /// Table 2 with learning rates `lr`.
     pub fn with_lr(lr: f64) -> Self {
         Self { common: CommonConfig { critic_lr: lr, ..CommonConfig::default() }, qd_lr: lr, n_bins: 20, exploration: BinExploration::default() }
+    }
+}
+
+impl D3pcConfig {
+    /// Checks every setting; the error names the key.
+    pub fn validate(&self) -> Result<()> {
+        self.common.validate()?;
+        crate::settings::positive("qd_lr", self.qd_lr)?;
+        crate::settings::at_least("n_bins", self.n_bins as u64, 2)?;
+        self.exploration.validate()
     }
 }
 

@@ -13,16 +13,18 @@ use crate::replay_buffer::Batch;
 use crate::rng::SeededRng;
 use serde::{Deserialize, Serialize};
 
-/// D3PC-CA's hyperparameters: D3PC's plus the actor's.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct D3pcCaConfig {
-    /// The D3PC part.
-    pub d3pc: D3pcConfig,
-    /// Continuous actor learning rate λ_p (default: as the critics).
-    pub actor_lr: f64,
-    /// Actor update delay h (default: 2).
-    pub policy_delay: u64,
+crate::described! {
+    /// D3PC-CA's hyperparameters: D3PC's plus the actor's.
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields, default)]
+    pub struct D3pcCaConfig {
+        /// The D3PC part.
+        pub d3pc: D3pcConfig,
+        /// Continuous actor learning rate λ_p (default: as the critics).
+        pub actor_lr: f64,
+        /// Actor update delay h (default: 2).
+        pub policy_delay: u64,
+    }
 }
 
 impl Default for D3pcCaConfig {
@@ -35,6 +37,15 @@ impl D3pcCaConfig {
     /// Defaults with learning rates `lr`.
     pub fn with_lr(lr: f64) -> Self {
         Self { d3pc: D3pcConfig::with_lr(lr), actor_lr: lr, policy_delay: 2 }
+    }
+}
+
+impl D3pcCaConfig {
+    /// Checks every setting; the error names the key.
+    pub fn validate(&self) -> Result<()> {
+        self.d3pc.validate()?;
+        crate::settings::positive("actor_lr", self.actor_lr)?;
+        crate::settings::at_least("policy_delay", self.policy_delay, 1)
     }
 }
 

@@ -10,12 +10,14 @@ use crate::error::Result;
 use crate::rng::SeededRng;
 use serde::{Deserialize, Serialize};
 
-/// DDPG's hyperparameters: TD3's with one critic, no smoothing and no delay.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct DdpgConfig {
-    /// The shared TD3 settings, with `twin_critics = false`, `target_noise = 0`, `policy_delay = 1`.
-    pub td3: Td3Config,
+crate::described! {
+    /// DDPG's hyperparameters: TD3's with one critic, no smoothing and no delay.
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields, default)]
+    pub struct DdpgConfig {
+        /// The shared TD3 settings, with `twin_critics = false`, `target_noise = 0`, `policy_delay = 1`.
+        pub td3: Td3Config,
+    }
 }
 
 impl Default for DdpgConfig {

@@ -18,7 +18,7 @@ use crate::components::{Critics, TrainedNet};
 use crate::error::{Error, Result};
 use crate::replay_buffer::Batch;
 use crate::rng::SeededRng;
-use crate::tensor_io::{load_tensors, save_tensors};
+use crate::tensor_io::{load_tensors_from, serialize_tensors};
 use faer::Par;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
@@ -54,6 +54,11 @@ pub trait Agent: Send {
 
 /// Writes every network, target, optimiser moment and scalar of `agent` to one safetensors file.
 pub fn save_agent(agent: &dyn Agent, path: &Path) -> Result<()> {
+    crate::tensor_io::write_atomically(path, &serialize_agent(agent, path)?)
+}
+
+/// The bytes [`save_agent`] writes; `path` names the file in errors.
+pub fn serialize_agent(agent: &dyn Agent, path: &Path) -> Result<Vec<u8>> {
     let nets = agent.nets();
     let tensors: Vec<_> = nets.iter().flat_map(|(name, n)| n.tensors(name)).collect();
     let steps: BTreeMap<&str, u64> = nets.iter().map(|(name, n)| (name.as_str(), n.adam_steps())).collect();
@@ -61,16 +66,22 @@ pub fn save_agent(agent: &dyn Agent, path: &Path) -> Result<()> {
     meta.insert("algo".to_string(), agent.algo().name().to_string());
     meta.insert("adam_steps".to_string(), serde_json::to_string(&steps).expect("serialisable"));
     meta.insert("scalars".to_string(), agent.scalars().to_string());
-    save_tensors(path, &tensors, Some(meta))
+    serialize_tensors(path, &tensors, Some(meta))
 }
 
 /// Restores an agent written by [`save_agent`] into `agent`, which must be of the same algorithm and
 /// sizes; any mismatch is an error naming it, and then the agent's networks are left untouched.
 pub fn load_agent(agent: &mut dyn Agent, path: &Path) -> Result<()> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    load_agent_from(agent, path, &bytes)
+}
+
+/// [`load_agent`] from the file's bytes, already read; `path` names the file in errors.
+pub fn load_agent_from(agent: &mut dyn Agent, path: &Path, bytes: &[u8]) -> Result<()> {
     let algo = agent.algo();
     let mut nets = agent.nets_mut();
     let mut targets: Vec<_> = nets.iter_mut().flat_map(|(name, n)| n.tensors_mut(name)).collect();
-    let meta = load_tensors(path, &mut targets)?;
+    let meta = load_tensors_from(path, bytes, &mut targets)?;
     drop(targets);
     let bad = |what: &str| Error::Safetensors { path: path.to_path_buf(), reason: what.to_string() };
     match meta.get("algo") {
@@ -148,22 +159,24 @@ pub fn paper_learning_rate(task: &str) -> f64 {
     }
 }
 
-/// Settings every algorithm shares.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct CommonConfig {
-    /// Discount γ (default: 0.99).
-    pub gamma: f64,
-    /// Soft target update step τ (default: 5e-3).
-    pub tau: f64,
-    /// Minibatch size B (default: 256).
-    pub batch_size: usize,
-    /// Hidden layer widths of every network (default: [256, 256], ReLU).
-    pub hidden: Vec<usize>,
-    /// Critic learning rate λ_Q (default: 1e-3; 3e-4 for Humanoid and Ant in the paper's algorithms).
-    pub critic_lr: f64,
-    /// Threads for the matrix products (default: 1).
-    pub threads: usize,
+crate::described! {
+    /// Settings every algorithm shares.
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields, default)]
+    pub struct CommonConfig {
+        /// Discount γ (default: 0.99).
+        pub gamma: f64,
+        /// Soft target update step τ (default: 5e-3).
+        pub tau: f64,
+        /// Minibatch size B (default: 256).
+        pub batch_size: usize,
+        /// Hidden layer widths of every network (default: [256, 256], ReLU).
+        pub hidden: Vec<usize>,
+        /// Critic learning rate λ_Q (default: 1e-3; 3e-4 for Humanoid and Ant in the paper's algorithms).
+        pub critic_lr: f64,
+        /// Threads for the matrix products (default: 1).
+        pub threads: usize,
+    }
 }
 
 impl Default for CommonConfig {
@@ -182,22 +195,17 @@ impl CommonConfig {
         }
     }
 
-    /// Checks ranges; the error names the field.
+    /// Checks ranges; the error names the key, its value and what is expected.
     pub fn validate(&self) -> Result<()> {
-        let bad = |m: String| Err(Error::Config(m));
-        if !(0.0..=1.0).contains(&self.gamma) {
-            return bad(format!("gamma = {} is outside [0, 1]", self.gamma));
+        use crate::settings::{at_least, positive, within};
+        within("gamma", self.gamma, 0.0, 1.0)?;
+        within("tau", self.tau, 0.0, 1.0)?;
+        at_least("batch_size", self.batch_size as u64, 1)?;
+        if self.hidden.is_empty() || self.hidden.contains(&0) {
+            return Err(Error::Config(format!("hidden = {:?}, expected a non-empty list of positive layer widths", self.hidden)));
         }
-        if !(0.0..=1.0).contains(&self.tau) {
-            return bad(format!("tau = {} is outside [0, 1]", self.tau));
-        }
-        if self.batch_size == 0 || self.hidden.is_empty() || self.hidden.contains(&0) {
-            return bad(format!("batch_size and hidden widths must be positive (batch_size = {}, hidden = {:?})", self.batch_size, self.hidden));
-        }
-        if !(self.critic_lr > 0.0) {
-            return bad(format!("critic_lr = {} must be positive", self.critic_lr));
-        }
-        Ok(())
+        positive("critic_lr", self.critic_lr)?;
+        at_least("threads", self.threads as u64, 1)
     }
 }
 
@@ -281,13 +289,28 @@ impl AlgoConfig {
         }
     }
 
+    /// Checks every setting of the algorithm (ranges, finiteness); the error names the key, its
+    /// value and what is expected.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            AlgoConfig::Sd2pc(c) => c.validate(),
+            AlgoConfig::D3pc(c) => c.validate(),
+            AlgoConfig::Qpc(c) => c.validate(),
+            AlgoConfig::D3pcCa(c) => c.validate(),
+            AlgoConfig::Td3Dq(c) => c.validate(),
+            AlgoConfig::Sac(c) => c.validate(),
+            AlgoConfig::Td3(c) => c.validate(),
+            AlgoConfig::Ddpg(c) => c.td3.validate(),
+        }
+    }
+
     /// Builds the agent for observations of `obs_dim` and actions of `act_dim`, its networks
     /// initialised from `rng`.
     pub fn build(&self, obs_dim: usize, act_dim: usize, rng: &mut SeededRng) -> Result<Box<dyn Agent>> {
         if obs_dim == 0 || act_dim == 0 {
             return Err(Error::Config(format!("observation and action sizes must be positive, got {obs_dim} and {act_dim}")));
         }
-        self.common().validate()?;
+        self.validate()?;
         Ok(match self {
             AlgoConfig::Sd2pc(c) => Box::new(sd2pc::Sd2pc::new(c.clone(), obs_dim, act_dim, rng)?),
             AlgoConfig::D3pc(c) => Box::new(d3pc::D3pc::new(c.clone(), obs_dim, act_dim, rng)?),
@@ -298,6 +321,22 @@ impl AlgoConfig {
             AlgoConfig::Td3(c) => Box::new(td3::Td3::new(c.clone(), obs_dim, act_dim, rng)?),
             AlgoConfig::Ddpg(c) => Box::new(ddpg::ddpg(c.clone(), obs_dim, act_dim, rng)?),
         })
+    }
+}
+
+impl crate::settings::Described for AlgoConfig {
+    fn describe(&self, prefix: &str, out: &mut Vec<(String, String)>) {
+        out.push((format!("{prefix}algo"), "The algorithm (set by --algo).".to_string()));
+        match self {
+            AlgoConfig::Sd2pc(c) => c.describe(prefix, out),
+            AlgoConfig::D3pc(c) => c.describe(prefix, out),
+            AlgoConfig::Qpc(c) => c.describe(prefix, out),
+            AlgoConfig::D3pcCa(c) => c.describe(prefix, out),
+            AlgoConfig::Td3Dq(c) => c.describe(prefix, out),
+            AlgoConfig::Sac(c) => c.describe(prefix, out),
+            AlgoConfig::Td3(c) => c.describe(prefix, out),
+            AlgoConfig::Ddpg(c) => c.describe(prefix, out),
+        }
     }
 }
 

@@ -20,30 +20,32 @@ use crate::rng::SeededRng;
 use faer::Par;
 use serde::{Deserialize, Serialize};
 
-/// QPC's hyperparameters (Table 3).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct QpcConfig {
-    /// Shared settings.
-    pub common: CommonConfig,
-    /// Decomposed Q learning rate λ_d (default: 1e-3; 3e-4 for Humanoid and Ant).
-    pub qd_lr: f64,
-    /// Continuous policy learning rate λ_p (default: 1e-3; 3e-4 for Humanoid and Ant).
-    pub actor_lr: f64,
-    /// Bins per dimension N (default: 20).
-    pub n_bins: usize,
-    /// Exploration of the decomposed policy (default: ε-Gaussian, ε = 0.05, σ = 0.05).
-    pub exploration: BinExploration,
-    /// σ of the Gaussian noise on the continuous actor's action (default: 0.05, Table 3).
-    pub actor_noise: f64,
-    /// Actor update delay h (default: 2).
-    pub policy_delay: u64,
-    /// `T_β`: environment steps with β = 1 (default: 2e5, Table 3).
-    pub t_beta: u64,
-    /// `β⁻`, the decay per step (default: 1 − 5e-6).
-    pub beta_decay: f64,
-    /// `β_min` (default: 0.5).
-    pub beta_min: f64,
+crate::described! {
+    /// QPC's hyperparameters (Table 3).
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields, default)]
+    pub struct QpcConfig {
+        /// Shared settings.
+        pub common: CommonConfig,
+        /// Decomposed Q learning rate λ_d (default: 1e-3; 3e-4 for Humanoid and Ant).
+        pub qd_lr: f64,
+        /// Continuous policy learning rate λ_p (default: 1e-3; 3e-4 for Humanoid and Ant).
+        pub actor_lr: f64,
+        /// Bins per dimension N (default: 20).
+        pub n_bins: usize,
+        /// Exploration of the decomposed policy (default: ε-Gaussian, ε = 0.05, σ = 0.05).
+        pub exploration: BinExploration,
+        /// σ of the Gaussian noise on the continuous actor's action (default: 0.05, Table 3).
+        pub actor_noise: f64,
+        /// Actor update delay h (default: 2).
+        pub policy_delay: u64,
+        /// `T_β`: environment steps with β = 1 (default: 2e5, Table 3).
+        pub t_beta: u64,
+        /// `β⁻`, the decay per step (default: 1 − 5e-6).
+        pub beta_decay: f64,
+        /// `β_min` (default: 0.5).
+        pub beta_min: f64,
+    }
 }
 
 impl Default for QpcConfig {
@@ -67,6 +69,22 @@ impl QpcConfig {
             beta_decay: 1.0 - 5e-6,
             beta_min: 0.5,
         }
+    }
+}
+
+impl QpcConfig {
+    /// Checks every setting; the error names the key.
+    pub fn validate(&self) -> Result<()> {
+        use crate::settings::{at_least, non_negative, positive, within};
+        self.common.validate()?;
+        positive("qd_lr", self.qd_lr)?;
+        positive("actor_lr", self.actor_lr)?;
+        at_least("n_bins", self.n_bins as u64, 2)?;
+        self.exploration.validate()?;
+        non_negative("actor_noise", self.actor_noise)?;
+        at_least("policy_delay", self.policy_delay, 1)?;
+        within("beta_decay", self.beta_decay, 0.0, 1.0)?;
+        within("beta_min", self.beta_min, 0.0, 1.0)
     }
 }
 

@@ -16,25 +16,39 @@ use crate::rng::SeededRng;
 use faer::Par;
 use serde::{Deserialize, Serialize};
 
-/// SAC's hyperparameters.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SacConfig {
-    /// Shared settings (critic learning rate 3e-4).
-    pub common: CommonConfig,
-    /// Actor learning rate (default: 3e-4).
-    pub actor_lr: f64,
-    /// Temperature learning rate (default: 3e-4).
-    pub alpha_lr: f64,
-    /// Initial `log α` (default: 0).
-    pub initial_log_alpha: f64,
-    /// Target entropy H̄ (default: none, meaning −M).
-    pub target_entropy: Option<f64>,
+crate::described! {
+    /// SAC's hyperparameters.
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields, default)]
+    pub struct SacConfig {
+        /// Shared settings (critic learning rate 3e-4).
+        pub common: CommonConfig,
+        /// Actor learning rate (default: 3e-4).
+        pub actor_lr: f64,
+        /// Temperature learning rate (default: 3e-4).
+        pub alpha_lr: f64,
+        /// Initial `log α` (default: 0).
+        pub initial_log_alpha: f64,
+        /// Target entropy H̄ (default: none, meaning −M).
+        pub target_entropy: Option<f64>,
+    }
 }
 
 impl Default for SacConfig {
     fn default() -> Self {
         Self { common: CommonConfig { critic_lr: 3e-4, ..CommonConfig::default() }, actor_lr: 3e-4, alpha_lr: 3e-4, initial_log_alpha: 0.0, target_entropy: None }
+    }
+}
+
+impl SacConfig {
+    /// Checks every setting; the error names the key.
+    pub fn validate(&self) -> Result<()> {
+        use crate::settings::{finite, positive};
+        self.common.validate()?;
+        positive("actor_lr", self.actor_lr)?;
+        positive("alpha_lr", self.alpha_lr)?;
+        finite("initial_log_alpha", self.initial_log_alpha)?;
+        self.target_entropy.map_or(Ok(()), |h| finite("target_entropy", h))
     }
 }
 

@@ -23,30 +23,32 @@ use faer::Par;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-/// SD2PC's hyperparameters (Table 1).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Sd2pcConfig {
-    /// Shared settings.
-    pub common: CommonConfig,
-    /// Policy learning rate λ_π (default: 1e-3; 3e-4 for Humanoid and Ant).
-    pub policy_lr: f64,
-    /// Bins per dimension N (default: 20).
-    pub n_bins: usize,
-    /// Target per-dimension entropy H̄ (default: −1.5).
-    pub target_entropy: f64,
-    /// Initial `log α` (default: 0, α = 1).
-    pub initial_log_alpha: f64,
-    /// Lower bound of `log α` (default: −10).
-    pub log_alpha_min: f64,
-    /// Upper bound of `log α` (default: 2).
-    pub log_alpha_max: f64,
-    /// Temperature learning rate λ_α (default: 3e-4).
-    pub alpha_lr: f64,
-    /// Probability transfer of appendix A.4 in the entropy (default: true).
-    pub probability_transfer: bool,
-    /// Use the KL policy loss of eq. 30 instead of eq. 24 (SD2PC-KL; default: false).
-    pub kl_loss: bool,
+crate::described! {
+    /// SD2PC's hyperparameters (Table 1).
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields, default)]
+    pub struct Sd2pcConfig {
+        /// Shared settings.
+        pub common: CommonConfig,
+        /// Policy learning rate λ_π (default: 1e-3; 3e-4 for Humanoid and Ant).
+        pub policy_lr: f64,
+        /// Bins per dimension N (default: 20).
+        pub n_bins: usize,
+        /// Target per-dimension entropy H̄ (default: −1.5).
+        pub target_entropy: f64,
+        /// Initial `log α` (default: 0, α = 1).
+        pub initial_log_alpha: f64,
+        /// Lower bound of `log α` (default: −10).
+        pub log_alpha_min: f64,
+        /// Upper bound of `log α` (default: 2).
+        pub log_alpha_max: f64,
+        /// Temperature learning rate λ_α (default: 3e-4).
+        pub alpha_lr: f64,
+        /// Probability transfer of appendix A.4 in the entropy (default: true).
+        pub probability_transfer: bool,
+        /// Use the KL policy loss of eq. 30 instead of eq. 24 (SD2PC-KL; default: false).
+        pub kl_loss: bool,
+    }
 }
 
 impl Default for Sd2pcConfig {
@@ -70,6 +72,24 @@ impl Sd2pcConfig {
             probability_transfer: true,
             kl_loss: false,
         }
+    }
+}
+
+impl Sd2pcConfig {
+    /// Checks every setting; the error names the key.
+    pub fn validate(&self) -> Result<()> {
+        use crate::settings::{at_least, finite, positive, within};
+        self.common.validate()?;
+        positive("policy_lr", self.policy_lr)?;
+        at_least("n_bins", self.n_bins as u64, 2)?;
+        finite("target_entropy", self.target_entropy)?;
+        finite("log_alpha_min", self.log_alpha_min)?;
+        finite("log_alpha_max", self.log_alpha_max)?;
+        if self.log_alpha_min >= self.log_alpha_max {
+            return Err(Error::Config(format!("log_alpha_min = {} is not below log_alpha_max = {}", self.log_alpha_min, self.log_alpha_max)));
+        }
+        within("initial_log_alpha", self.initial_log_alpha, self.log_alpha_min, self.log_alpha_max)?;
+        positive("alpha_lr", self.alpha_lr)
     }
 }
 

@@ -14,24 +14,26 @@ use crate::rng::SeededRng;
 use faer::Par;
 use serde::{Deserialize, Serialize};
 
-/// TD3's hyperparameters.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Td3Config {
-    /// Shared settings (critic learning rate 3e-4).
-    pub common: CommonConfig,
-    /// Actor learning rate (default: 3e-4).
-    pub actor_lr: f64,
-    /// σ of the exploration noise (default: 0.1).
-    pub exploration_noise: f64,
-    /// σ' of the target-policy smoothing noise (default: 0.2; 0 disables smoothing).
-    pub target_noise: f64,
-    /// Clip c of the smoothing noise (default: 0.5).
-    pub noise_clip: f64,
-    /// Actor and target update delay d (default: 2).
-    pub policy_delay: u64,
-    /// Two critics and `min_j` (default: true; DDPG uses one).
-    pub twin_critics: bool,
+crate::described! {
+    /// TD3's hyperparameters.
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields, default)]
+    pub struct Td3Config {
+        /// Shared settings (critic learning rate 3e-4).
+        pub common: CommonConfig,
+        /// Actor learning rate (default: 3e-4).
+        pub actor_lr: f64,
+        /// σ of the exploration noise (default: 0.1).
+        pub exploration_noise: f64,
+        /// σ' of the target-policy smoothing noise (default: 0.2; 0 disables smoothing).
+        pub target_noise: f64,
+        /// Clip c of the smoothing noise (default: 0.5).
+        pub noise_clip: f64,
+        /// Actor and target update delay d (default: 2).
+        pub policy_delay: u64,
+        /// Two critics and `min_j` (default: true; DDPG uses one).
+        pub twin_critics: bool,
+    }
 }
 
 impl Default for Td3Config {
@@ -55,6 +57,19 @@ impl Td3Config {
         c.common.critic_lr = lr;
         c.actor_lr = lr;
         c
+    }
+}
+
+impl Td3Config {
+    /// Checks every setting; the error names the key.
+    pub fn validate(&self) -> Result<()> {
+        use crate::settings::{at_least, non_negative, positive};
+        self.common.validate()?;
+        positive("actor_lr", self.actor_lr)?;
+        non_negative("exploration_noise", self.exploration_noise)?;
+        non_negative("target_noise", self.target_noise)?;
+        non_negative("noise_clip", self.noise_clip)?;
+        at_least("policy_delay", self.policy_delay, 1)
     }
 }
 

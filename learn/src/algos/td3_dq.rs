@@ -17,16 +17,18 @@ use crate::replay_buffer::Batch;
 use crate::rng::SeededRng;
 use serde::{Deserialize, Serialize};
 
-/// TD3-DQ's hyperparameters: TD3's plus the decomposed Q network's.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Td3DqConfig {
-    /// The TD3 part.
-    pub td3: Td3Config,
-    /// Decomposed Q learning rate λ_d (default: as the critics).
-    pub qd_lr: f64,
-    /// Bins per dimension N (default: 20).
-    pub n_bins: usize,
+crate::described! {
+    /// TD3-DQ's hyperparameters: TD3's plus the decomposed Q network's.
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields, default)]
+    pub struct Td3DqConfig {
+        /// The TD3 part.
+        pub td3: Td3Config,
+        /// Decomposed Q learning rate λ_d (default: as the critics).
+        pub qd_lr: f64,
+        /// Bins per dimension N (default: 20).
+        pub n_bins: usize,
+    }
 }
 
 impl Default for Td3DqConfig {
@@ -39,6 +41,15 @@ impl Td3DqConfig {
     /// Defaults with every learning rate `lr` (the paper's per-task rates).
     pub fn with_lr(lr: f64) -> Self {
         Self { td3: Td3Config::with_lr(lr), qd_lr: lr, n_bins: 20 }
+    }
+}
+
+impl Td3DqConfig {
+    /// Checks every setting; the error names the key.
+    pub fn validate(&self) -> Result<()> {
+        self.td3.validate()?;
+        crate::settings::positive("qd_lr", self.qd_lr)?;
+        crate::settings::at_least("n_bins", self.n_bins as u64, 2)
     }
 }
 

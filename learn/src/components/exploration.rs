@@ -36,6 +36,13 @@ impl Default for BinExploration {
 }
 
 impl BinExploration {
+    /// Checks ε ∈ [0, 1] and σ ≥ 0 (finite); the error names the key.
+    pub fn validate(self) -> crate::error::Result<()> {
+        let (epsilon, sigma) = self.parts();
+        crate::settings::within("exploration.epsilon", epsilon, 0.0, 1.0)?;
+        crate::settings::non_negative("exploration.sigma", sigma)
+    }
+
     fn parts(self) -> (f64, f64) {
         match self {
             BinExploration::EpsilonGaussian { epsilon, sigma } => (epsilon, sigma),

@@ -548,11 +548,12 @@ impl World {
         v
     }
 
-    /// Whether every joint coordinate and generalized velocity is finite (checked after every
+    /// Whether every joint coordinate, generalized velocity and the unwrapped planar pitch is finite (checked after every
     /// physics step, so it reads the multibody in place rather than building `qpos`/`qvel`).
     fn state_is_finite(&self) -> bool {
         let mb = self.multibody();
-        mb.generalized_velocity().iter().all(|v| v.is_finite())
+        self.root_angle.is_finite()
+            && mb.generalized_velocity().iter().all(|v| v.is_finite())
             && self.joints.iter().all(|j| {
                 let joint = &mb.link(j.link).expect("link exists").joint;
                 let r = joint.joint_rot();
@@ -753,6 +754,10 @@ fn check(what: &str, v: &[f64], n: usize) -> Result<()> {
     }
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
         return Err(Error::BadInput { what: what.into(), reason: format!("entry {i} is {}, expected a finite number", v[i]) });
+    }
+    // The Rapier backend holds the state in f32.
+    if let Some(i) = v.iter().position(|x| x.abs() > f32::MAX as f64) {
+        return Err(Error::BadInput { what: what.into(), reason: format!("entry {i} is {:e}, beyond the simulator's f32 range (magnitude at most {:e})", v[i], f32::MAX) });
     }
     Ok(())
 }

@@ -77,6 +77,11 @@ pub fn control_cost(weight: f64, action: &[f64]) -> f64 {
     weight * action.iter().map(|a| a * a).sum::<f64>()
 }
 
+/// The largest `|qpos|` or `|qvel|` entry of a sound state: MuJoCo's `mjMAXVAL`, beyond which
+/// MuJoCo warns of a bad state and resets. A step that leaves one beyond it (or a non-finite
+/// number anywhere in its answer) has diverged.
+pub const MAX_STATE_MAGNITUDE: f64 = 1e10;
+
 /// Runs a [`Task`] on its model: the Gymnasium `MujocoEnv` of that task.
 pub struct TaskEnv<T: Task> {
     task: T,
@@ -86,6 +91,8 @@ pub struct TaskEnv<T: Task> {
     low: Vec<f64>,
     high: Vec<f64>,
     diverged_warned: bool,
+    /// Set by a step that diverged: the world holds no usable state until a reset or a set state.
+    diverged: bool,
 }
 
 impl<T: Task> TaskEnv<T> {
@@ -102,7 +109,7 @@ impl<T: Task> TaskEnv<T> {
         let low = c.actuator.iter().map(|a| a.ctrlrange[0]).collect();
         let high = c.actuator.iter().map(|a| a.ctrlrange[1]).collect();
         let qpos0 = c.joint.iter().flat_map(|j| j.qpos0.clone()).collect();
-        Ok(Self { task, world, qpos0, rng: rand_pcg::Pcg64::seed_from_u64(0), low, high, diverged_warned: false })
+        Ok(Self { task, world, qpos0, rng: rand_pcg::Pcg64::seed_from_u64(0), low, high, diverged_warned: false, diverged: false })
     }
 
     /// The simulated world.
@@ -110,7 +117,8 @@ impl<T: Task> TaskEnv<T> {
         &self.world
     }
 
-    /// The world, mutable (to set states for tests and the `sim` command).
+    /// The world, mutable (to set states for tests). A state set through it does not end a
+    /// divergence: [`WorldEnv::set_state`] does.
     pub fn world_mut(&mut self) -> &mut World {
         &mut self.world
     }
@@ -167,30 +175,55 @@ impl<T: Task> Env for TaskEnv<T> {
         };
         self.world.set_ctrl(&vec![0.0; self.low.len()])?;
         self.world.set_state(&qpos, &qvel)?;
+        self.diverged = false;
         Ok((self.task.observe(&self.world), self.task.reset_info(&self.world)))
     }
 
     fn step(&mut self, action: &[f64]) -> Result<Step> {
-        check_action(self.task.id().name(), action, self.low.len())?;
+        let name = self.task.id().name();
+        if self.diverged {
+            return Err(Error::BadInput { what: format!("{name}: step"), reason: "the episode diverged; reset or set a state before stepping again".into() });
+        }
+        check_action(name, action, self.low.len())?;
         let before = self.task.position(&self.world);
         self.world.set_ctrl(action)?;
-        match self.world.control_step() {
+        let why = match self.world.control_step() {
             Ok(()) => {
                 let (obs, reward, terminated, info) = self.evaluate(before, action);
-                Ok(Step { obs, reward, terminated, truncated: false, info })
-            }
-            Err(Error::Diverged(why)) => {
-                if !self.diverged_warned {
-                    eprintln!("warning: {why}; the episode is terminated (info[\"diverged\"] = 1)");
-                    self.diverged_warned = true;
+                match unsound(&self.world, &obs, reward, &info) {
+                    None => return Ok(Step { obs, reward, terminated, truncated: false, info }),
+                    Some(what) => format!("{name}: {what} after a step"),
                 }
-                let mut info = Info::new();
-                info.insert("diverged", 1.0);
-                Ok(Step { obs: vec![0.0; self.observation_dim()], reward: 0.0, terminated: true, truncated: false, info })
             }
-            Err(e) => Err(e),
+            Err(Error::Diverged(why)) => why,
+            Err(e) => return Err(e),
+        };
+        if !self.diverged_warned {
+            eprintln!("warning: physics diverged: {why}; the episode is terminated (info[\"diverged\"] = 1)");
+            self.diverged_warned = true;
+        }
+        self.diverged = true;
+        let mut info = Info::new();
+        info.insert("diverged", 1.0);
+        Ok(Step { obs: vec![0.0; self.observation_dim()], reward: 0.0, terminated: true, truncated: false, info })
+    }
+}
+
+/// What makes the world's state or a step's answer unusable: a non-finite number anywhere, or a
+/// position or velocity beyond [`MAX_STATE_MAGNITUDE`]. `None` when all is sound.
+fn unsound(world: &World, obs: &[f64], reward: f64, info: &Info) -> Option<String> {
+    for (what, values) in [("qpos", world.qpos()), ("qvel", world.qvel())] {
+        if let Some(i) = values.iter().position(|v| !(v.abs() <= MAX_STATE_MAGNITUDE)) {
+            return Some(format!("{what}[{i}] = {} (beyond {MAX_STATE_MAGNITUDE:e})", values[i]));
         }
     }
+    if let Some(i) = obs.iter().position(|v| !v.is_finite()) {
+        return Some(format!("observation entry {i} = {}", obs[i]));
+    }
+    if !reward.is_finite() {
+        return Some(format!("reward = {reward}"));
+    }
+    info.iter().find(|(_, v)| !v.is_finite()).map(|(k, v)| format!("info[{k}] = {v}"))
 }
 
 /// An environment whose world can be read and set: what the `sim` command drives.
@@ -199,6 +232,12 @@ pub trait WorldEnv: Env {
     fn world(&self) -> &World;
     /// The simulated world, mutable.
     fn world_mut(&mut self) -> &mut World;
+    /// Sets the whole state (as [`World::set_state`]) and ends a divergence. A state whose
+    /// read-back position, velocity or observation is not finite is an error, and then the
+    /// environment refuses to step until a sound state is set or it is reset.
+    fn set_state(&mut self, qpos: &[f64], qvel: &[f64]) -> Result<()>;
+    /// Whether the last step diverged (and no state was set or reset since): stepping is refused.
+    fn diverged(&self) -> bool;
     /// The observation at the world's current state (contact-force entries are those of the last
     /// physics step: zero right after a state is set).
     fn observe(&self) -> Vec<f64>;
@@ -210,6 +249,21 @@ impl<T: Task> WorldEnv for TaskEnv<T> {
     }
     fn world_mut(&mut self) -> &mut World {
         &mut self.world
+    }
+    fn set_state(&mut self, qpos: &[f64], qvel: &[f64]) -> Result<()> {
+        self.diverged = true;
+        self.world.set_state(qpos, qvel)?;
+        let read_back = [("qpos", self.world.qpos()), ("qvel", self.world.qvel()), ("observation", self.task.observe(&self.world))];
+        for (what, values) in read_back {
+            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+                return Err(Error::BadInput { what: "state".into(), reason: format!("its {what} entry {i} reads back as {} in the simulator; expected values it can represent", values[i]) });
+            }
+        }
+        self.diverged = false;
+        Ok(())
+    }
+    fn diverged(&self) -> bool {
+        self.diverged
     }
     fn observe(&self) -> Vec<f64> {
         self.task.observe(&self.world)
