@@ -1,4 +1,6 @@
-//! End-to-end tests of `d2pc sim`: the JSON Lines contract of the simulator issue.
+//! End-to-end tests of `d2pc sim`: the JSON Lines contract of the simulator issue, and (issue 14)
+//! that no answer carries a non-finite number, a divergence is flagged and ends the episode, and
+//! inputs the simulator cannot hold are refused by line.
 
 use std::io::Write;
 use std::process::{Command, Stdio};
@@ -58,4 +60,89 @@ fn bad_lines_are_reported_with_their_number() {
 fn unknown_task_lists_the_known_ones() {
     let (ok, _, err) = run("cartpole", "");
     assert!(!ok && err.contains("cartpole") && err.contains("half_cheetah") && err.contains("inverted_double_pendulum"), "{err}");
+}
+
+/// The answers on standard output, each checked to be JSON without a `null` (where serde_json
+/// would have put a NaN or an infinity).
+fn answers(out: &str) -> Vec<serde_json::Value> {
+    assert!(!out.contains("null"), "a non-finite number reached standard output:\n{out}");
+    out.lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+}
+
+fn numbers(v: &[f64]) -> String {
+    v.iter().map(|x| format!("{x:e}")).collect::<Vec<_>>().join(", ")
+}
+
+/// A standing state of each task, its velocity size and its action size.
+const TASKS: [(&str, &[f64], usize, usize); 4] = [
+    ("hopper", &[0.0, 1.25, 0.0, 0.0, 0.0, 0.0], 6, 3),
+    ("walker2d", &[0.0, 1.25, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 9, 6),
+    ("half_cheetah", &[0.0; 9], 9, 6),
+    ("ant", &[0.0, 0.0, 0.75, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 14, 8),
+];
+
+#[test]
+fn huge_velocities_give_a_divergence_or_an_error_never_a_null_and_no_step_after_a_divergence() {
+    // The cases of issue 14: Hopper and Walker2d with qvel 1e4–1e38, HalfCheetah 1e20, Ant 1e30.
+    let values = |task: &str| match task {
+        "hopper" | "walker2d" => vec![1e4, 1e10, 1e20, 1e38],
+        "half_cheetah" => vec![1e20],
+        _ => vec![1e30],
+    };
+    for (task, qpos, nv, nu) in TASKS {
+        for value in values(task) {
+            for i in 0..nv {
+                let mut qvel = vec![0.0; nv];
+                qvel[i] = value;
+                let action = format!("[{}]", numbers(&vec![0.0; nu]));
+                let mut input = format!("{{\"qpos\": [{}], \"qvel\": [{}], \"action\": {action}}}\n", numbers(qpos), numbers(&qvel));
+                for _ in 0..4 {
+                    input += &format!("{{\"action\": {action}}}\n");
+                }
+                let case = format!("{task} qvel[{i}] = {value:e}");
+                let (ok, out, err) = run(task, &input);
+                let answers = answers(&out);
+                match answers.iter().position(|a| a["info"]["diverged"] == 1.0) {
+                    Some(k) => {
+                        assert_eq!(answers[k]["terminated"], true, "{case}");
+                        assert_eq!(answers.len(), k + 1, "{case}: a step after the divergence was answered");
+                        assert!(!ok && err.contains(&format!("line {}: the episode diverged at line {}", k + 2, k + 1)), "{case}: {err}");
+                    }
+                    None if !ok => assert!(err.contains(&format!("line {}", answers.len() + 1)), "{case}: the error names its line: {err}"),
+                    // Big but bounded: a fast but sound motion.
+                    None => assert!(value < 1e20 && answers.len() == 5, "{case}: neither a divergence nor an error: {out}"),
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn after_a_divergence_a_state_that_is_set_is_stepped_again() {
+    let diverging = r#"{"qpos": [0, 1.25, 0, 0, 0, 0], "qvel": [0, 0, 0, 0, 0, 1e20], "action": [0, 0, 0]}"#;
+    let sound = r#"{"qpos": [0, 1.25, 0, 0, 0, 0], "qvel": [0, 0, 0, 0, 0, 0], "action": [0, 0, 0]}"#;
+    let (ok, out, err) = run("hopper", &format!("{diverging}\n{sound}\n{{\"action\": [0, 0, 0]}}\n"));
+    let first = answers(&out);
+    assert!(ok, "{err}");
+    assert_eq!(first[0]["info"]["diverged"], 1.0);
+    let qvel = field(out.lines().next().unwrap(), "qvel");
+    assert!(qvel[..5] == [0.0; 5] && (qvel[5] / 1e20 - 1.0).abs() < 1e-6, "a diverged step answers the state it started from: {qvel:?}");
+    assert!(first[1..].iter().all(|a| a["info"].get("diverged").is_none() && a["terminated"] == false), "{out}");
+    // Nor is the diverged state answered to a request without an action.
+    let (ok, out, err) = run("hopper", &format!("{diverging}\n{{}}\n"));
+    assert!(!ok && answers(&out).len() == 1 && err.contains("line 2: the episode diverged"), "{err}");
+}
+
+#[test]
+fn inputs_the_simulator_cannot_hold_are_refused_by_line() {
+    for (input, words) in [
+        (r#"{"qpos": [0, 1.25, 0, 0, 0, 0], "qvel": [1e39, 0, 0, 0, 0, 0]}"#, "qvel: entry 0 is 1e39, beyond the simulator's f32 range"),
+        (r#"{"qpos": [0, 1.25, 0, 0, 0, -1e39], "qvel": [0, 0, 0, 0, 0, 0]}"#, "qpos: entry 5 is -1e39"),
+        (r#"{"action": [1e155, 0, 0]}"#, "its square (the control cost) overflows"),
+        (r#"{"action": [1e100, 1e100, 1e100]}"#, "beyond the simulator's f32 range"),
+    ] {
+        let (ok, out, err) = run("hopper", &format!("{{\"action\": [0, 0, 0]}}\n{input}\n"));
+        assert!(!ok && answers(&out).len() == 1, "{input}: {out}");
+        assert!(err.contains("line 2") && err.contains(words), "{input}: {err}");
+    }
 }

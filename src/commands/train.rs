@@ -190,12 +190,11 @@ impl Console {
         Self { bar, eta, started: Instant::now(), total: cfg.steps, last_eval: None, eval_secs: 0.0 }
     }
 
-    /// Steps per second, time left and the last evaluation, as far as they are known.
+    /// Steps per second and time left, as far as they are known.
     fn status(&self) -> String {
         let rate = self.eta.rate().map_or("–".to_string(), progress::rate);
         let eta = self.eta.remaining().map_or("after the warm-up".to_string(), progress::duration);
-        let eval = self.last_eval.map_or("none yet".to_string(), |(m, s)| format!("{} ± {}", progress::value(m), progress::value(s)));
-        format!("{rate} steps/s  ETA {eta}  eval {eval}")
+        format!("{rate} steps/s  ETA {eta}")
     }
 
     fn finish(&self) {
@@ -210,7 +209,8 @@ impl Report for Console {
         self.eta.observe(step, self.started.elapsed().as_secs_f64(), std::mem::take(&mut self.eval_secs));
         if let Some(bar) = &self.bar {
             bar.set_position(step);
-            bar.set_message(self.status());
+            let eval = self.last_eval.map_or("none yet".to_string(), |(m, s)| format!("{} ± {}", progress::value(m), progress::value(s)));
+            bar.set_message(format!("{}  eval {eval}", self.status()));
         }
     }
 
