@@ -302,3 +302,33 @@ fn make_task_v4(id: TaskId) -> Result<Box<dyn WorldEnv>> {
 pub(crate) fn clip(v: &[f64], lo: f64, hi: f64) -> impl Iterator<Item = f64> + '_ {
     v.iter().map(move |x| x.clamp(lo, hi))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_diverged_episode_is_terminated_and_not_stepped_until_a_reset() {
+        let mut env = TaskEnv::new(Hopper::new(HopperConfig::default())).unwrap();
+        env.reset(Some(0)).unwrap();
+        WorldEnv::set_state(&mut env, &[0.0, 1.25, 0.0, 0.0, 0.0, 0.0], &[0.0, 0.0, 0.0, 0.0, 0.0, 1e20]).unwrap();
+        let s = env.step(&[0.0; 3]).unwrap();
+        assert!(s.terminated && s.info["diverged"] == 1.0 && s.obs.iter().all(|x| x.is_finite()) && s.reward == 0.0, "{s:?}");
+        assert!(env.diverged());
+        let err = env.step(&[0.0; 3]).unwrap_err().to_string();
+        assert!(err.contains("the episode diverged"), "{err}");
+        env.reset(None).unwrap();
+        assert!(!env.step(&[0.0; 3]).unwrap().terminated);
+    }
+
+    #[test]
+    fn a_non_finite_planar_pitch_is_a_divergence_of_the_world() {
+        // HalfCheetah's pitch is unwrapped outside the multibody: a pitch rate of 1e30 makes it
+        // NaN while every joint coordinate and velocity stays finite.
+        let mut world = World::for_model(Model::builtin(TaskId::HalfCheetah).unwrap()).unwrap();
+        let mut qvel = vec![0.0; world.nv()];
+        qvel[2] = 1e30;
+        world.set_state(&vec![0.0; world.nq()], &qvel).unwrap();
+        assert!(matches!(world.control_step(), Err(Error::Diverged(_))));
+    }
+}
