@@ -311,4 +311,10 @@ fn errors_say_what_was_wrong_and_what_was_expected() {
     }
     let out = d2pc().args(["eval", not_a_run.join("missing").to_str().unwrap()]).output().unwrap();
     assert!(stderr(&out).contains("missing does not exist"), "{}", stderr(&out));
+    // A file error that embeds its OS error says it once (a folder where resuming writes a file).
+    let dir = tmp("os-error-once");
+    run_ok(&train_args(&dir, "500"));
+    std::fs::create_dir_all(dir.join("progress.csv.tmp/in-the-way")).unwrap();
+    let err = stderr(&resume(&dir));
+    assert!(err.contains("progress.csv") && err.matches("os error").count() == 1, "{err}");
 }

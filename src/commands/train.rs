@@ -114,9 +114,8 @@ pub fn run(args: TrainArgs) -> Result<()> {
             print!("{}", run_dir::config(dir)?.describe_all()?);
             return Ok(());
         }
-        let trainer = Trainer::resume(dir)?;
-        run_dir::check_writable(dir)?;
-        trainer
+        run_dir::check_writable(run_dir::existing(dir)?)?;
+        Trainer::resume(dir)?
     } else {
         // Everything is checked, and the environment and agent built, before a folder exists.
         let cfg = args.run_config()?;
