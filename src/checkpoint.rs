@@ -2,8 +2,9 @@
 //! `checkpoints.d/step-<N>/`, each synced, then `manifest.json` with every file's length and
 //! CRC-32; it becomes the run's checkpoint when the `checkpoints` link is switched to it by one
 //! rename. Until then the previous checkpoint is the run's, untouched, so a kill at any instant
-//! leaves one complete checkpoint. A reader resolves the link once and verifies each file against
-//! the manifest, naming the one that is damaged.
+//! leaves one complete checkpoint; after it the previous one is removed (a replay buffer can take
+//! gigabytes). A reader resolves the link once and verifies each file against the manifest,
+//! naming the one that is damaged.
 
 use crate::test_hooks;
 use anyhow::{bail, ensure, Context, Result};
@@ -98,13 +99,12 @@ impl Writer {
     }
 
     /// Writes the manifest and switches the run's `checkpoints` link to this checkpoint in one
-    /// rename; then removes the checkpoints older than the one it replaces.
+    /// rename; then removes the checkpoint it replaces and any left unfinished by a kill.
     pub fn commit(self) -> Result<()> {
         let manifest = Manifest { format: FORMAT.to_string(), step: self.step, files: self.files };
         write_synced(&self.dir.join(MANIFEST), serde_json::to_string_pretty(&manifest)?.as_bytes(), self.step)?;
         sync_dir(&self.dir)?;
         test_hooks::abort_if("switch", self.step);
-        let previous = current_target(&self.run)?;
         let staged = self.run.join(format!("{LINK}.new"));
         if staged.symlink_metadata().is_ok() {
             std::fs::remove_file(&staged).with_context(|| format!("cannot remove {}", staged.display()))?;
@@ -115,12 +115,10 @@ impl Writer {
         std::fs::rename(&staged, &link).with_context(|| format!("cannot switch {} to {}", link.display(), target.display()))?;
         sync_dir(&self.run)?;
         test_hooks::abort_if("cleanup", self.step);
-        // The replaced checkpoint stays (a reader may be in it); older ones and unfinished ones go.
         let store = self.run.join(STORE);
         for entry in std::fs::read_dir(&store).with_context(|| format!("cannot list {}", store.display()))? {
             let entry = entry?;
-            let name = entry.file_name();
-            if name != self.name.as_str() && Some(name.to_string_lossy().as_ref()) != previous.as_deref() {
+            if entry.file_name() != self.name.as_str() {
                 std::fs::remove_dir_all(entry.path()).with_context(|| format!("cannot remove the old checkpoint {}", entry.path().display()))?;
             }
         }
@@ -160,7 +158,8 @@ pub struct Checkpoint {
 
 impl Checkpoint {
     /// The run's current checkpoint, or `None` before its first. The link is resolved once: every
-    /// file read later comes from this one checkpoint even if the run commits another meanwhile.
+    /// file read later comes from this one checkpoint (should the run replace it meanwhile, a read
+    /// fails, and never mixes two checkpoints).
     pub fn current(run: &Path) -> Result<Option<Self>> {
         let Some(name) = current_target(run)? else { return Ok(None) };
         let dir = run.join(STORE).join(name);
@@ -211,7 +210,7 @@ mod tests {
     }
 
     #[test]
-    fn a_committed_checkpoint_replaces_the_previous_and_keeps_one_before_it() {
+    fn a_committed_checkpoint_replaces_the_previous_one() {
         let run = run_dir("commit");
         assert!(Checkpoint::current(&run).unwrap().is_none());
         write(&run, 1, b"one");
@@ -222,7 +221,7 @@ mod tests {
         assert_eq!(std::fs::read(run.join("checkpoints/a.bin")).unwrap(), b"three", "the link names the current one");
         let mut kept: Vec<String> = std::fs::read_dir(run.join(STORE)).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
         kept.sort();
-        assert_eq!(kept, ["step-2", "step-3"]);
+        assert_eq!(kept, ["step-3"]);
     }
 
     #[test]

@@ -46,13 +46,18 @@ impl Eta {
             self.evals.steps += 1;
             self.evals.secs += eval_secs;
         }
-        // Steps on both sides of the warm-up's end share the time in proportion.
+        // Of an interval across the warm-up's end, the warm-up steps get the time they took
+        // before (in proportion, when nothing is known yet); the learning steps the rest.
         let warm = self.warmup.saturating_sub(self.step).min(steps);
         if steps > 0 {
+            let warm_secs = match self.warm.per_step() {
+                Some(per_step) if warm < steps => (warm as f64 * per_step).min(secs),
+                _ => secs * warm as f64 / steps as f64,
+            };
             self.warm.steps += warm;
-            self.warm.secs += secs * warm as f64 / steps as f64;
+            self.warm.secs += warm_secs;
             self.learn.steps += steps - warm;
-            self.learn.secs += secs * (steps - warm) as f64 / steps as f64;
+            self.learn.secs += secs - warm_secs;
         }
         self.step = step;
         self.clock = now;
@@ -112,10 +117,11 @@ mod tests {
     use super::*;
 
     /// Simulates a run: warm-up steps of `warm` s, learning steps of `learn` s, evaluations of
-    /// `eval` s every `every` steps; checks the estimate at every tenth of the run from the first on.
-    fn estimate_errors(total: u64, warmup: u64, every: u64, warm: f64, learn: f64, eval: f64) -> Vec<f64> {
+    /// `eval` s every `every` steps; the relative error of the estimate at every tenth of the run
+    /// from the first on, and that of the overall average rate's estimate.
+    fn estimate_errors(total: u64, warmup: u64, every: u64, warm: f64, learn: f64, eval: f64) -> (Vec<f64>, Vec<f64>) {
         let (mut now, mut eta) = (0.0, Eta::new(warmup, total, every, 0, 0.0));
-        let mut checks = Vec::new();
+        let (mut checks, mut naive) = (Vec::new(), Vec::new());
         let true_time = |from: u64| (from..total).map(|s| if s < warmup { warm } else { learn }).sum::<f64>() + ((from / every + 1)..=total.div_ceil(every)).count() as f64 * eval;
         for step in 1..=total {
             now += if step <= warmup { warm } else { learn };
@@ -130,19 +136,22 @@ mod tests {
             if step % (total / 10) == 0 && step < total {
                 let left = true_time(step);
                 checks.push(eta.remaining().map_or(f64::INFINITY, |e| (e - left).abs() / left));
+                naive.push((now / step as f64 * (total - step) as f64 - left).abs() / left);
             }
         }
-        checks
+        (checks, naive)
     }
 
     #[test]
     fn the_time_left_is_right_within_30_percent_from_a_tenth_of_the_run() {
         // The protocol's run: a 2.5% warm-up 100 times faster than learning, evaluations of 4 s.
-        let errors = estimate_errors(1_000_000, 25_000, 5_000, 5e-5, 5e-3, 4.0);
+        let (errors, _) = estimate_errors(1_000_000, 25_000, 5_000, 5e-5, 5e-3, 4.0);
         assert!(errors.iter().all(|e| *e < 0.3), "{errors:?}");
         // The README's short run: the warm-up is the whole first tenth; from 20% on it is known.
-        let errors = estimate_errors(50_000, 5_000, 5_000, 5e-5, 5e-3, 4.0);
+        // The overall average rate, blind to the phases, is off by more than 30% there.
+        let (errors, naive) = estimate_errors(50_000, 5_000, 5_000, 5e-5, 5e-3, 4.0);
         assert!(errors[1..].iter().all(|e| *e < 0.3), "{errors:?}");
+        assert!(naive[1] > 0.3, "{naive:?}");
     }
 
     #[test]
