@@ -114,7 +114,10 @@ pub fn run(args: TrainArgs) -> Result<()> {
             print!("{}", run_dir::config(dir)?.describe_all()?);
             return Ok(());
         }
-        run_dir::check_writable(run_dir::existing(dir)?)?;
+        // A folder that is no run, or a checkpoint of an older layout, is refused before the
+        // writability probe touches the folder.
+        crate::checkpoint::Checkpoint::current(run_dir::existing(dir)?)?;
+        run_dir::check_writable(dir)?;
         Trainer::resume(dir)?
     } else {
         // Everything is checked, and the environment and agent built, before a folder exists.
