@@ -197,6 +197,7 @@ mod tests {
     fn every_key_has_a_meaning_and_set_accepts_each() {
         for algo in AlgoId::ALL {
             let cfg = RunConfig::protocol("hopper", algo.name(), 0).unwrap();
+            cfg.validate().unwrap();
             let keys = cfg.keys();
             assert!(keys.iter().all(|(k, m)| !m.is_empty() && !k.is_empty()), "{algo:?}: {keys:?}");
             assert!(keys.iter().any(|(k, _)| k == "agent.common.gamma" || k.ends_with(".common.gamma")));
@@ -206,7 +207,6 @@ mod tests {
             }
         }
         let sac = RunConfig::protocol("hopper", "sac", 0).unwrap();
-        assert_eq!(sac.agent.clone(), RunConfig::protocol("hopper", "sac", 0).unwrap().agent);
         let set = sac.with_settings(&["target_entropy=-1".to_string()]).unwrap();
         assert!(matches!(set.agent, AlgoConfig::Sac(ref c) if c.target_entropy == Some(-1.0)));
     }

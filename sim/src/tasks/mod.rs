@@ -213,7 +213,7 @@ impl<T: Task> Env for TaskEnv<T> {
 /// position or velocity beyond [`MAX_STATE_MAGNITUDE`]. `None` when all is sound.
 fn unsound(world: &World, obs: &[f64], reward: f64, info: &Info) -> Option<String> {
     for (what, values) in [("qpos", world.qpos()), ("qvel", world.qvel())] {
-        if let Some(i) = values.iter().position(|v| !(v.abs() <= MAX_STATE_MAGNITUDE)) {
+        if let Some(i) = values.iter().position(|v| v.is_nan() || v.abs() > MAX_STATE_MAGNITUDE) {
             return Some(format!("{what}[{i}] = {} (beyond {MAX_STATE_MAGNITUDE:e})", values[i]));
         }
     }
