@@ -79,12 +79,13 @@ impl RunConfig {
         out
     }
 
-    /// The keys that hold a value (not a table of settings), as `--set` accepts them shortest.
+    /// The keys `--set` can change (those that hold a value, not a table of settings; not the
+    /// algorithm), as it accepts them shortest.
     fn short_keys(&self) -> Vec<String> {
         let keys = self.keys();
         let is_parent = |k: &str| keys.iter().any(|(other, _)| other.starts_with(&format!("{k}.")));
         let short = |k: &str| KEY_PREFIXES.iter().rev().find_map(|p| k.strip_prefix(p).filter(|rest| !rest.is_empty())).unwrap_or(k).to_string();
-        keys.iter().filter(|(k, _)| !is_parent(k)).map(|(k, _)| short(k)).collect()
+        keys.iter().filter(|(k, _)| !is_parent(k) && k != "agent.algo").map(|(k, _)| short(k)).collect()
     }
 
     /// Applies `key=value` settings. A key is a path into the TOML (`seed`, `agent.policy_lr`,
