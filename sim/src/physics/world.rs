@@ -548,8 +548,9 @@ impl World {
         v
     }
 
-    /// Whether every joint coordinate, generalized velocity and the unwrapped planar pitch is finite (checked after every
-    /// physics step, so it reads the multibody in place rather than building `qpos`/`qvel`).
+    /// Whether every joint coordinate, generalized velocity and the unwrapped planar pitch is
+    /// finite (checked after every physics step, so it reads the multibody in place rather than
+    /// building `qpos`/`qvel`).
     fn state_is_finite(&self) -> bool {
         let mb = self.multibody();
         self.root_angle.is_finite()
