@@ -343,7 +343,7 @@ fn check(what: &str, v: &[f64], n: usize, f32_range: bool) -> Result<()> {
     }
     if f32_range {
         if let Some(i) = v.iter().position(|x| x.abs() > f32::MAX as f64) {
-            return Err(Error::BadInput { what: what.into(), reason: format!("entry {i} is {:e}, beyond the Rapier backend's f32 range (±3.4e38)", v[i]) });
+            return Err(Error::BadInput { what: what.into(), reason: format!("entry {i} is {:e}, beyond the Rapier backend's f32 range (magnitude at most {:e})", v[i], f32::MAX) });
         }
     }
     Ok(())
