@@ -31,7 +31,8 @@ For each of the six tasks, writes `tests/golden/<task>.json` with
     the return then;
   * `saturated`: from the seed-0 reset state, 10 000 control steps each of all-+1, all-−1 and
     alternating (+1, −1 every step) actions with termination off, and the lowest point any
-    floor-colliding geom reached (m, measured after every control step at the final state).
+    floor-colliding geom reached (m, measured after every control step at the final state); five
+    runs each, the first from the reset state itself and four from it moved by 1e-15·N(0, 1).
 
 Versions are pinned in `scripts/requirements.txt`. Run from the repository root:
     python scripts/mujoco_reference.py
@@ -274,6 +275,7 @@ def env_steps(task):
 EPISODE_SEEDS = [0, 1, 2, 3, 4]
 ROLLOUT_STEPS = 1000
 SATURATED_STEPS = 10_000
+SATURATED_RUNS = 5
 
 
 def six_digits(a):
@@ -374,6 +376,9 @@ def lowest_point(m, d, geoms):
 
 
 def saturated(task):
+    """The lowest point any floor-colliding geom reaches under 10 000 control steps of each
+    saturated action pattern from the seed-0 reset state, and again from that state moved by
+    1e-15·N(0, 1) (four times): the spread round-off alone gives MuJoCo over such a run."""
     env = gymnasium.make(GYM_IDS[task], **({"terminate_when_unhealthy": False} if healthy_flag(task) else {}))
     u = env.unwrapped
     m = u.model
@@ -386,17 +391,22 @@ def saturated(task):
     ]
     out = {}
     for name in ("plus", "minus", "alternating"):
-        env.reset(seed=0)
-        lo, hi = env.action_space.low, env.action_space.high
-        low = np.inf
-        for t in range(SATURATED_STEPS):
-            a = hi if name == "plus" or (name == "alternating" and t % 2 == 0) else lo
-            u.do_simulation(a, u.frame_skip)
-            if not (np.all(np.isfinite(u.data.qpos)) and np.all(np.isfinite(u.data.qvel))):
-                raise RuntimeError(f"{task}: MuJoCo diverged under {name} actions at step {t}")
-            if geoms:
-                low = min(low, lowest_point(m, u.data, geoms))
-        out[name] = low if geoms else None
+        lows = []
+        for k in range(SATURATED_RUNS):
+            env.reset(seed=0)
+            if k > 0:
+                u.set_state(u.data.qpos + 1e-15 * np.random.default_rng(k).standard_normal(m.nq), u.data.qvel.copy())
+            lo, hi = env.action_space.low, env.action_space.high
+            low = np.inf
+            for t in range(SATURATED_STEPS):
+                a = hi if name == "plus" or (name == "alternating" and t % 2 == 0) else lo
+                u.do_simulation(a, u.frame_skip)
+                if not (np.all(np.isfinite(u.data.qpos)) and np.all(np.isfinite(u.data.qvel))):
+                    raise RuntimeError(f"{task}: MuJoCo diverged under {name} actions at step {t}")
+                if geoms:
+                    low = min(low, lowest_point(m, u.data, geoms))
+            lows.append(float(low) if geoms else None)
+        out[name] = lows if geoms else None
     env.close()
     return out
 

@@ -36,6 +36,9 @@ enum Command {
         /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum (or a Gymnasium id; `Hopper-v4` etc. give v4's semantics).
         #[arg(long)]
         env: String,
+        /// Physics backend: native (MuJoCo's formulation) or rapier.
+        #[arg(long, default_value = "native")]
+        physics: sim::Physics,
     },
     /// Speed measurements; each prints one JSON line.
     #[command(subcommand)]
@@ -50,7 +53,7 @@ fn main() {
         Command::Eval(a) => commands::eval::run(a),
         Command::Plot(a) => commands::plot::run(a),
         Command::Sweep(a) => commands::sweep::run(a),
-        Command::Sim { env } => commands::sim::run(&env),
+        Command::Sim { env, physics } => commands::sim::run(&env, physics),
     };
     if let Err(e) = result {
         eprintln!("d2pc: {}", message(&e));

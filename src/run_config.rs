@@ -16,6 +16,18 @@ fn ten_minutes() -> f64 {
     10.0
 }
 
+/// The physics backend of a run, as a setting (`native` or `rapier`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Backend(pub sim::Physics);
+
+impl learn::settings::Described for Backend {}
+
+/// Run folders from before the native backend carry no `physics`: they were trained on Rapier.
+fn backend_of_old_runs() -> Backend {
+    Backend(sim::Physics::Rapier)
+}
+
 learn::described! {
     /// Everything that determines a training run.
     #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -23,6 +35,9 @@ learn::described! {
     pub struct RunConfig {
         /// Task short name.
         pub env: String,
+        /// Physics backend: native (MuJoCo's formulation, the default) or rapier (a config.toml without this key is a run from before the native backend, trained on rapier).
+        #[serde(default = "backend_of_old_runs")]
+        pub physics: Backend,
         /// Random seed of the run (networks, exploration, environment resets).
         pub seed: u64,
         /// Environment steps in total (default: 1 000 000).
@@ -58,6 +73,7 @@ impl RunConfig {
         let algo = AlgoId::parse(algo)?;
         Ok(Self {
             env: spec.name(),
+            physics: Backend(sim::Physics::default()),
             seed,
             steps: 1_000_000,
             warmup_steps: 25_000,

@@ -122,8 +122,8 @@ fn to_f32(v: &[f64]) -> Vec<f32> {
 impl Trainer {
     /// A fresh run in `dir` (which must not hold a run).
     pub fn new(cfg: RunConfig, dir: &Path) -> Result<Self> {
-        let env = sim::make(&cfg.env)?;
-        let eval_env = sim::make(&cfg.env)?;
+        let env = sim::make_on(&cfg.env, cfg.physics.0)?;
+        let eval_env = sim::make_on(&cfg.env, cfg.physics.0)?;
         let (od, ad) = (env.observation_dim(), env.action_dim());
         let mut rng = substream(cfg.seed, AGENT_STREAM);
         let agent = cfg.agent.build(od, ad, &mut rng)?;
@@ -133,13 +133,20 @@ impl Trainer {
     }
 
     /// The run in `dir` with the agent and counters of its last checkpoint, read only: nothing in
-    /// the folder changes, and the replay buffer is not loaded (what `d2pc eval` needs).
-    pub fn at_checkpoint(dir: &Path) -> Result<Self> {
-        let cfg = crate::run_dir::config(dir)?;
+    /// the folder changes, and the replay buffer is not loaded (what `d2pc eval` needs). Its
+    /// environments run on `physics`, or on the run's own backend.
+    pub fn at_checkpoint(dir: &Path, physics: Option<sim::Physics>) -> Result<Self> {
+        let mut cfg = crate::run_dir::config(dir)?;
+        cfg.physics = physics.map_or(cfg.physics, crate::run_config::Backend);
         let Some(ck) = Checkpoint::current(dir)? else {
             anyhow::bail!("{} has no checkpoint yet (the first comes by step {})", dir.display(), cfg.checkpoint_gap_steps().min(cfg.checkpoint_every));
         };
         Ok(Self::restore_agent(cfg, dir, &ck)?.0)
+    }
+
+    /// The physics backend the run's environments use.
+    pub fn physics(&self) -> sim::Physics {
+        self.cfg.physics.0
     }
 
     /// Continues the run in `dir` from its last checkpoint: the agent, the replay buffer, the
@@ -350,6 +357,7 @@ impl Trainer {
         let policy = serde_json::json!({
             "env": task.name(),
             "gym_id": task.gym_id(),
+            "physics": self.cfg.physics.0.name(),
             "algo": algo.name(),
             "step": self.step,
             "kind": kind,

@@ -5,9 +5,14 @@
 use std::io::Write;
 use std::process::{Command, Stdio};
 
+/// `d2pc sim --env <env>` on the default (native) backend.
 fn run(env: &str, input: &str) -> (bool, String, String) {
+    run_on(env, "native", input)
+}
+
+fn run_on(env: &str, physics: &str, input: &str) -> (bool, String, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_d2pc"))
-        .args(["sim", "--env", env])
+        .args(["sim", "--env", env, "--physics", physics])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -89,7 +94,7 @@ fn huge_velocities_give_a_divergence_or_an_error_never_a_null_and_no_step_after_
         "half_cheetah" => vec![1e20],
         _ => vec![1e30],
     };
-    for (task, qpos, nv, nu) in TASKS {
+    for ((task, qpos, nv, nu), physics) in TASKS.into_iter().flat_map(|t| ["native", "rapier"].map(|p| (t, p))) {
         for value in values(task) {
             for i in 0..nv {
                 let mut qvel = vec![0.0; nv];
@@ -99,8 +104,8 @@ fn huge_velocities_give_a_divergence_or_an_error_never_a_null_and_no_step_after_
                 for _ in 0..4 {
                     input += &format!("{{\"action\": {action}}}\n");
                 }
-                let case = format!("{task} qvel[{i}] = {value:e}");
-                let (ok, out, err) = run(task, &input);
+                let case = format!("{task} ({physics}) qvel[{i}] = {value:e}");
+                let (ok, out, err) = run_on(task, physics, &input);
                 let answers = answers(&out);
                 match answers.iter().position(|a| a["info"]["diverged"] == 1.0) {
                     Some(k) => {
@@ -135,14 +140,20 @@ fn after_a_divergence_a_state_that_is_set_is_stepped_again() {
 
 #[test]
 fn inputs_the_simulator_cannot_hold_are_refused_by_line() {
-    for (input, words) in [
-        (r#"{"qpos": [0, 1.25, 0, 0, 0, 0], "qvel": [1e39, 0, 0, 0, 0, 0]}"#, "qvel: entry 0 is 1e39, beyond the simulator's f32 range"),
-        (r#"{"qpos": [0, 1.25, 0, 0, 0, -1e39], "qvel": [0, 0, 0, 0, 0, 0]}"#, "qpos: entry 5 is -1e39"),
-        (r#"{"action": [1e155, 0, 0]}"#, "its square (the control cost) overflows"),
-        (r#"{"action": [1e100, 1e100, 1e100]}"#, "beyond the simulator's f32 range"),
+    // The Rapier backend holds f32; the control cost is computed in f64 on both.
+    for (physics, input, words) in [
+        ("rapier", r#"{"qpos": [0, 1.25, 0, 0, 0, 0], "qvel": [1e39, 0, 0, 0, 0, 0]}"#, "qvel: entry 0 is 1e39, beyond the Rapier backend's f32 range"),
+        ("rapier", r#"{"qpos": [0, 1.25, 0, 0, 0, -1e39], "qvel": [0, 0, 0, 0, 0, 0]}"#, "qpos: entry 5 is -1e39"),
+        ("rapier", r#"{"action": [1e100, 1e100, 1e100]}"#, "beyond the Rapier backend's f32 range"),
+        ("rapier", r#"{"action": [1e155, 0, 0]}"#, "its square (the control cost) overflows"),
+        ("native", r#"{"action": [1e155, 0, 0]}"#, "its square (the control cost) overflows"),
     ] {
-        let (ok, out, err) = run("hopper", &format!("{{\"action\": [0, 0, 0]}}\n{input}\n"));
-        assert!(!ok && answers(&out).len() == 1, "{input}: {out}");
-        assert!(err.contains("line 2") && err.contains(words), "{input}: {err}");
+        let (ok, out, err) = run_on("hopper", physics, &format!("{{\"action\": [0, 0, 0]}}\n{input}\n"));
+        assert!(!ok && answers(&out).len() == 1, "{physics} {input}: {out}");
+        assert!(err.contains("line 2") && err.contains(words), "{physics} {input}: {err}");
     }
+    // f64 holds what f32 cannot: the native backend takes the state, and the step after it
+    // diverges (beyond MuJoCo's bound of 1e10) with a flag, not a null.
+    let (_, out, _) = run_on("hopper", "native", "{\"qpos\": [0, 1.25, 0, 0, 0, 0], \"qvel\": [1e39, 0, 0, 0, 0, 0], \"action\": [0, 0, 0]}\n");
+    assert_eq!(answers(&out)[0]["info"]["diverged"], 1.0, "{out}");
 }

@@ -3,20 +3,27 @@
 //! 10 000 steps each of saturated actions (all +1, all −1, and alternating every step), and no geom
 //! sinks deeper into the floor than in MuJoCo on the same actions (`tests/golden/<task>.json`,
 //! `saturated`, measured the same way: the lowest point of any floor-colliding geom after each
-//! control step), within `DEPTH_SLACK`. Regenerate the data: `python scripts/mujoco_reference.py`.
+//! control step).
+//!
+//! After a few hundred steps the trajectories part (the tasks are chaotic: MuJoCo moved by 1e-15
+//! reaches Walker2d's alternating depth anywhere from 16.7 to 18.7 mm), so the depth of one run is
+//! a sample of a spread, and one run of either simulator can land in its tail (ours from the
+//! unmoved state reached 21.3 mm where four moved copies reached 16.7–17.6). Both sides therefore
+//! run five times (from the reset state, and from it moved by 1e-15·N(0, 1) four times), and the
+//! median of ours may be no deeper than MuJoCo's median plus `DEPTH_SLACK`.
+//! Regenerate the data: `python scripts/mujoco_reference.py`.
 
 mod common;
 
 use common::*;
 use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
 use sim::model::Model;
 use sim::physics::{Physics, World};
 use sim::TaskId;
 
-/// After a few hundred steps the trajectories part (the tasks are chaotic), so the deepest point
-/// is compared as a statistic of the run: ours may not be more than this much deeper (m;
-/// measured: at most 1.0 mm, HalfCheetah alternating).
-const DEPTH_SLACK: f64 = 0.002;
+/// How much deeper than MuJoCo's the median of our five runs may be (m).
+const DEPTH_SLACK: f64 = 0.001;
 
 fn random_steps(task: TaskId, steps: usize) {
     let model = Model::builtin(task).unwrap();
@@ -36,25 +43,37 @@ fn random_steps(task: TaskId, steps: usize) {
     println!("{}: {steps} random steps finite; lowest geom point (every 100th step) {lowest:.4} m", task.name());
 }
 
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
 fn saturated(task: TaskId) {
     let g = golden(task);
     let model = Model::builtin(task).unwrap();
     let (lo, hi): (Vec<f64>, Vec<f64>) = model.companion.actuator.iter().map(|a| (a.ctrlrange[0], a.ctrlrange[1])).unzip();
     let reset = &g.episodes[0];
-    for (name, reference) in [("plus", g.saturated.plus), ("minus", g.saturated.minus), ("alternating", g.saturated.alternating)] {
-        let mut world = World::new(model.clone(), Physics::Native).unwrap();
-        world.set_state(&reset.reset_qpos, &reset.reset_qvel).unwrap();
-        let mut lowest = f64::INFINITY;
-        for step in 0..10_000 {
-            let a = if name == "plus" || (name == "alternating" && step % 2 == 0) { &hi } else { &lo };
-            world.set_ctrl(a).unwrap();
-            world.control_step().unwrap_or_else(|e| panic!("{} {name} step {step}: {e}", task.name()));
-            lowest = lowest.min(world.lowest_geom_point());
+    for (name, reference) in [("plus", &g.saturated.plus), ("minus", &g.saturated.minus), ("alternating", &g.saturated.alternating)] {
+        let mut lows = Vec::new();
+        for run in 0..5u64 {
+            let mut world = World::new(model.clone(), Physics::Native).unwrap();
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(run);
+            let qpos: Vec<f64> = reset.reset_qpos.iter().map(|q| if run == 0 { *q } else { q + 1e-15 * <StandardNormal as Distribution<f64>>::sample(&StandardNormal, &mut rng) }).collect();
+            world.set_state(&qpos, &reset.reset_qvel).unwrap();
+            let mut lowest = f64::INFINITY;
+            for step in 0..10_000 {
+                let a = if name == "plus" || (name == "alternating" && step % 2 == 0) { &hi } else { &lo };
+                world.set_ctrl(a).unwrap();
+                world.control_step().unwrap_or_else(|e| panic!("{} {name} run {run} step {step}: {e}", task.name()));
+                lowest = lowest.min(world.lowest_geom_point());
+            }
+            lows.push(lowest);
         }
         match reference {
             Some(theirs) => {
-                println!("{} {name}: lowest geom point {lowest:.4} m (MuJoCo {theirs:.4} m)", task.name());
-                assert!(lowest >= theirs - DEPTH_SLACK, "{} {name}: a geom reached {lowest} m, MuJoCo's lowest was {theirs} m", task.name());
+                let (ours_m, theirs_m) = (median(lows.clone()), median(theirs.clone()));
+                println!("{} {name}: lowest geom point, median of 5 runs {ours_m:.4} m (runs {lows:.4?}); MuJoCo {theirs_m:.4} m (runs {theirs:.4?})", task.name());
+                assert!(ours_m >= theirs_m - DEPTH_SLACK, "{} {name}: our median depth {ours_m} m, MuJoCo's {theirs_m} m", task.name());
             }
             None => println!("{} {name}: finite (no floor)", task.name()),
         }

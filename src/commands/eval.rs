@@ -13,6 +13,9 @@ pub struct EvalArgs {
     /// Episodes to evaluate.
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true)]
     pub episodes: u64,
+    /// Physics backend to evaluate on: native or rapier [default: the run's].
+    #[arg(long)]
+    pub physics: Option<sim::Physics>,
 }
 
 /// Runs `d2pc eval`: prints one JSON line with the mean, the standard deviation, each return and
@@ -25,10 +28,11 @@ pub fn run(args: EvalArgs) -> Result<()> {
         Some(parent) if is_checkpoint => parent,
         _ => args.run.as_path(),
     };
-    let mut trainer = Trainer::at_checkpoint(run)?;
+    let mut trainer = Trainer::at_checkpoint(run, args.physics)?;
+    let physics = trainer.physics();
     let episodes = trainer.evaluate_episodes(args.episodes as usize, false)?;
     let (returns, lengths): (Vec<f64>, Vec<usize>) = episodes.into_iter().unzip();
     let (mean, std) = crate::stats::mean_and_std(&returns);
-    println!("{}", serde_json::json!({ "episodes": returns.len(), "mean": mean, "std": std, "returns": returns, "lengths": lengths }));
+    println!("{}", serde_json::json!({ "physics": physics.name(), "episodes": returns.len(), "mean": mean, "std": std, "returns": returns, "lengths": lengths }));
     Ok(())
 }

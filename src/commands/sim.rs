@@ -33,9 +33,9 @@ struct Request {
 }
 
 /// Runs the loop until standard input closes.
-pub fn run(env: &str) -> Result<()> {
+pub fn run(env: &str, physics: sim::Physics) -> Result<()> {
     let spec = TaskSpec::parse(env)?;
-    let mut env = sim::tasks::make_task(spec, sim::Physics::default())?;
+    let mut env = sim::tasks::make_task(spec, physics)?;
     let stdin = std::io::stdin();
     let mut out = std::io::stdout().lock();
     let mut diverged_at = None;

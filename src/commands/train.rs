@@ -29,6 +29,9 @@ pub struct TrainArgs {
     /// Algorithm: sd2pc, d3pc, qpc, d3pc_ca, td3_dq, sac, td3, ddpg. Required unless --config names it.
     #[arg(long, required_unless_present_any = ["resume", "config"])]
     pub algo: Option<String>,
+    /// Physics backend: native (MuJoCo's formulation) or rapier [default: native, or the --config file's].
+    #[arg(long)]
+    pub physics: Option<sim::Physics>,
     /// Environment steps [default: 1000000, or the --config file's].
     #[arg(long, value_parser = whole_number, allow_negative_numbers = true)]
     pub steps: Option<u64>,
@@ -66,7 +69,7 @@ pub struct TrainArgs {
     #[arg(long)]
     pub print_config: bool,
     /// Continue the run in this folder from its last checkpoint, with the settings in its config.toml.
-    #[arg(long, conflicts_with_all = ["env", "algo", "steps", "seed", "out", "run_dir", "config", "set", "warmup_steps", "eval_every", "eval_episodes", "checkpoint_every", "no_buffer_checkpoint", "force"])]
+    #[arg(long, conflicts_with_all = ["env", "algo", "physics", "steps", "seed", "out", "run_dir", "config", "set", "warmup_steps", "eval_every", "eval_episodes", "checkpoint_every", "no_buffer_checkpoint", "force"])]
     pub resume: Option<PathBuf>,
     /// Overwrite an existing run folder.
     #[arg(long)]
@@ -96,6 +99,7 @@ impl TrainArgs {
             }
             None => RunConfig::protocol(self.env.as_deref().expect("clap"), self.algo.as_deref().expect("clap"), 0)?,
         };
+        cfg.physics = self.physics.map_or(cfg.physics, crate::run_config::Backend);
         cfg.seed = self.seed.unwrap_or(cfg.seed);
         cfg.steps = self.steps.unwrap_or(cfg.steps);
         cfg.warmup_steps = self.warmup_steps.unwrap_or(cfg.warmup_steps);

@@ -37,12 +37,13 @@ pub struct GoldenEpisode {
     pub chaos_return: f64,
 }
 
-/// The lowest point of any floor-colliding geom (m) under 10 000 steps of saturated actions.
+/// The lowest point of any floor-colliding geom (m) under 10 000 steps of saturated actions:
+/// five runs each, from the seed-0 reset state and from it moved by 1e-15 four times.
 #[derive(Deserialize)]
 pub struct GoldenSaturated {
-    pub plus: Option<f64>,
-    pub minus: Option<f64>,
-    pub alternating: Option<f64>,
+    pub plus: Option<Vec<f64>>,
+    pub minus: Option<Vec<f64>>,
+    pub alternating: Option<Vec<f64>>,
 }
 
 /// One contact of MuJoCo's `d.contact`.
