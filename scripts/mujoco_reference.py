@@ -15,8 +15,8 @@ For each of the six tasks, writes `tests/golden/<task>.json` with
     where the task allows it), each with the state before and after, the action, what `step`
     returned, and the observation, reward terms and health recomputed by Gymnasium's own functions
     at the recorded states after `set_state` (+ `mj_rnePostConstraint` for the contact forces), the
-    reference the Rust task functions are compared with (TASKS.md §2: the returned observation lags
-    the state slightly under RK4).
+    reference the Rust task functions are compared with (the returned observation lags the state
+    slightly under RK4: docs/TASKS.md#derived-quantities-lag).
 
   * for the native physics backend: MuJoCo's constants `body_invweight0` and `dof_invweight0`, and
     at every recorded state (fresh data, the state set, ctrl = the action, `mj_forward` +

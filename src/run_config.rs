@@ -51,7 +51,7 @@ learn::described! {
 }
 
 impl RunConfig {
-    /// The paper's protocol (ALGORITHMS.md "Protocol") for `algo` on `env`.
+    /// The paper's protocol (`docs/ALGORITHMS.md#protocol`) for `algo` on `env`.
     pub fn protocol(env: &str, algo: &str, seed: u64) -> Result<Self> {
         let spec = TaskSpec::parse(env)?;
         let task = spec.task;

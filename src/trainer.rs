@@ -1,4 +1,4 @@
-//! The training loop (ALGORITHMS.md "Protocol", TD3's): warm-up with uniform random actions, one
+//! The training loop (`docs/ALGORITHMS.md#protocol`, TD3's): warm-up with uniform random actions, one
 //! update per environment step after it, periodic deterministic evaluation on a separately seeded
 //! environment, checkpoints that make a resumed run repeat the uninterrupted one exactly (a
 //! Ctrl-C checkpoint and those between the regular ones included: the episode in progress is
@@ -420,7 +420,7 @@ impl Trainer {
                 let returns = self.evaluate(self.cfg.eval_episodes, false)?;
                 let (mean, std) = crate::stats::mean_and_std(&returns);
                 // SD2PC's argmax policy has no zero-action bin with an even N; its sampled policy
-                // is logged beside it (ALGORITHMS.md, SD2PC acting).
+                // is logged beside it (`docs/ALGORITHMS.md#d7`).
                 let sampled = if self.agent.algo() == learn::algos::AlgoId::Sd2pc {
                     let r = self.evaluate(self.cfg.eval_episodes, true)?;
                     format!("{:.3}", crate::stats::mean_and_std(&r).0)

@@ -190,7 +190,7 @@ impl BoundedScalar {
     }
 
     /// One Adam step with gradient `grad`, then the projection onto `[min, max]`
-    /// (the bounds are part of the method, ALGORITHMS.md: `log α` clipped to `[-10, 2]`).
+    /// (the bounds are part of the method, `docs/ALGORITHMS.md#d5`: `log α` clipped to `[-10, 2]`).
     pub fn step(&mut self, grad: f64) -> Result<()> {
         let mut v = [self.value];
         self.adam.step(&mut v, &[grad])?;

@@ -1,6 +1,6 @@
 //! The discretisation grid of the decomposed policies: `N` bins on `[-1, 1]` per action dimension.
 //!
-//! Bin `n` maps to its centre `c_n = −1 + (2n + 1)/N` (ALGORITHMS.md, Decision: centres, not end
+//! Bin `n` maps to its centre `c_n = −1 + (2n + 1)/N` (`docs/ALGORITHMS.md#d1`: centres, not end
 //! points), each bin covering a slice of width `2/N` (appendix A.4).
 
 use crate::error::{Error, Result};

@@ -7,8 +7,8 @@
 //! H_m = −Σ_n p_n log(p_n · N/2) = H_discrete(p) − log(N/2)        (eq. 27, with the factor N/2)
 //! ```
 //!
-//! ALGORITHMS.md, Decision: eq. 27 prints `2/N`; the appendix's own numbers need `N/2` and true
-//! (not negated) entropies. With the transfer switched off, `H_m = H_discrete`.
+//! `docs/ALGORITHMS.md#d2`: eq. 27 prints `2/N`; the appendix's own numbers need `N/2` and true
+//! (not negated) entropies. With the transfer switched off, `H_m = H_discrete` (D4).
 
 use crate::real::Real;
 

@@ -1,4 +1,4 @@
-//! The registry of the six tasks: names, Gymnasium ids and space sizes (TASKS.md §1).
+//! The registry of the six tasks: names, Gymnasium ids and space sizes (`docs/TASKS.md#summary`).
 
 use crate::error::{Error, Result};
 
@@ -78,7 +78,7 @@ impl TaskId {
     }
 }
 
-/// The version of Gymnasium's task semantics (TASKS.md §3.8; v5 unless asked for).
+/// The version of Gymnasium's task semantics (`docs/TASKS.md#v4-and-v5`; v5 unless asked for).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum GymVersion {
     /// `…-v4`: the healthy bonus on every step, v4's observations and info keys.

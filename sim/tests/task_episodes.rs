@@ -1,5 +1,5 @@
-//! Episode behaviour of the six tasks next to MuJoCo's (TASKS.md §4, measured with Gymnasium
-//! 1.4.0 and mujoco 4.0.1): zero-action episodes end as MuJoCo's do (the Ant stands all 1000
+//! Episode behaviour of the six tasks next to MuJoCo's (measured with Gymnasium 1.4.0 and mujoco
+//! 4.0.1; see `mujoco_reference` for where the figures come from): zero-action episodes end as MuJoCo's do (the Ant stands all 1000
 //! steps, HalfCheetah's return stays near 0, the Humanoid falls within 30–60 steps, Hopper and
 //! Walker2d fall within MuJoCo's mean ± 3 standard deviations, the pendulum within 20 steps);
 //! random- and zero-action returns are printed beside MuJoCo's. Also, for every task: spaces,
@@ -9,8 +9,15 @@
 use rand::{Rng, SeedableRng};
 use sim::{make_on, Env, Physics, TaskId};
 
-/// MuJoCo's zero- and random-action statistics over seeds 0–4 (TASKS.md §4):
+/// MuJoCo's zero- and random-action statistics over reset seeds 0–4 of the v5 tasks:
 /// (zero length mean, sd, zero return mean, sd, random length mean, random return mean).
+///
+/// The zero-action figures are the mean and population standard deviation of `zero_length` and
+/// `zero_return` in the `episodes` of `tests/golden/<task>.json` (`scripts/mujoco_reference.py`;
+/// `docs/TASKS.md#reference-episode-statistics`). The random-action figures are from an earlier
+/// measurement with the same action generator, `default_rng(seed + 1000).uniform`, that the
+/// golden files do not record; their random rollouts (actions rounded to 6 digits) give the same
+/// means for four tasks, but not for Ant (length 29.2) and HalfCheetah (return −364.9).
 fn mujoco_reference(task: TaskId) -> (f64, f64, f64, f64, f64, f64) {
     match task {
         TaskId::Hopper => (148.4, 19.8, 146.56, 26.61, 16.6, 13.02),

@@ -1,4 +1,4 @@
-//! The v4 option (TASKS.md §3.8): the registry, the dimensions and info keys of each v4 task, its
+//! The v4 option (`docs/TASKS.md#v4-and-v5`): the registry, the dimensions and info keys of each v4 task, its
 //! own Walker2d model, and v4's returns against v5's on the same seeds and actions.
 
 use rand::{Rng, SeedableRng};
@@ -33,7 +33,7 @@ fn v4_dimensions() {
     assert_eq!(ant.observation_dim(), 111);
 }
 
-/// Gymnasium v4's info keys (TASKS.md §3.1–3.6).
+/// Gymnasium v4's info keys (`docs/TASKS.md#v4-and-v5`, item 6).
 #[test]
 fn v4_info_keys() {
     let expected: [(&str, &[&str]); 6] = [
@@ -92,7 +92,7 @@ fn episodes(env: &mut dyn Env, seed: u64, episodes: usize, key: &str) -> Vec<(f6
         .collect()
 }
 
-/// TASKS.md §3.8 item 1: under the same seeds and actions v4 and v5 run the same trajectories,
+/// `docs/TASKS.md#v4-and-v5`, item 1: under the same seeds and actions v4 and v5 run the same trajectories,
 /// and a v4 return is the v5 return plus one healthy bonus on episodes that terminate — plus,
 /// for Ant and Humanoid, the contact cost v5 adds and v4 does not.
 #[test]

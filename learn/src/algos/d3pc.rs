@@ -3,8 +3,10 @@
 //! Implements eq. 31 (ε-Gaussian exploration), eq. 32 (critic target from the *target* decomposed
 //! Q network's greedy action) and eq. 33 (decomposed Q loss against the online critics).
 //!
-//! ALGORITHMS.md Decisions followed: bin centres; eq. 32 evaluated at `s(t+1)`; the continuous
-//! (noisy) action is stored; soft updates of `θ_d', θ_Q1', θ_Q2'` every step.
+//! Decisions followed (`docs/ALGORITHMS.md#decisions`): D1 bin centres; D8 eq. 32 evaluated at
+//! `s(t+1)`; D9 ε-Gaussian details, the continuous (noisy) action is stored; D10 eq. 33's base
+//! action from the online `Q_d`, the online critics as constants. Soft updates of
+//! `θ_d', θ_Q1', θ_Q2'` every step (Algorithm 2).
 
 use super::{Agent, AlgoId, CommonConfig, Metrics};
 use crate::adam::AdamConfig;

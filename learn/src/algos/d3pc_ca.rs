@@ -3,6 +3,9 @@
 //! Trains exactly as D3PC (ε-Gaussian acting, eq. 32, eq. 33) and additionally a deterministic
 //! actor `μ_p` from the critic every `h` updates, as in QPC. Evaluation uses `μ_p(s)` alone: can
 //! D3PC's critic train a continuous actor?
+//!
+//! Decisions followed (`docs/ALGORITHMS.md#decisions`): D3PC's (D1, D8, D9, D10); D13 the actor
+//! is TD3's (`−Q_1`, every `h` updates); D16 the paper's per-task learning rate for the actor.
 
 use super::d3pc::{D3pc, D3pcConfig};
 use super::{Agent, AlgoId, Metrics};

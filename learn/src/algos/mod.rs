@@ -1,9 +1,9 @@
 //! The [`Agent`] interface, the algorithm registry and the configurations.
 //!
-//! One file per algorithm, each following its pseudo-code in the paper's appendix
-//! (`shared/seed/000_6daf1d9fe4e6e680.txt`) and `ALGORITHMS.md`: [`sd2pc`] (Algorithm 1, with the
-//! KL variant), [`d3pc`] (Algorithm 2), [`qpc`] (Algorithm 3), [`d3pc_ca`] (Algorithm 4),
-//! [`td3_dq`] (Algorithm 5), and the baselines [`sac`], [`td3`], [`ddpg`].
+//! One file per algorithm, each following its pseudo-code in the paper's appendix as
+//! `docs/ALGORITHMS.md` specifies it (its index maps every equation and Algorithm to the code):
+//! [`sd2pc`] (Algorithm 1, with the KL variant), [`d3pc`] (Algorithm 2), [`qpc`] (Algorithm 3),
+//! [`d3pc_ca`] (Algorithm 4), [`td3_dq`] (Algorithm 5), and the baselines [`sac`], [`td3`], [`ddpg`].
 
 pub mod d3pc;
 pub mod d3pc_ca;

@@ -5,9 +5,11 @@
 //! target values by β (eqs. 34–35); `Q_d` is trained every step by eq. 33 and the actor every
 //! `h = 2` steps, TD3-style. β stays 1 for `T_β` steps and then decays toward β_min.
 //!
-//! ALGORITHMS.md Decisions followed: `T_β = 2e5` (Table 3); the soft update of `θ_d'` that
-//! Algorithm 3 omits is done every step, as in D3PC; evaluation is the deterministic mixture
-//! `β μ(s) + (1 − β) μ_p(s)` at the current β.
+//! Decisions followed (`docs/ALGORITHMS.md#decisions`): D3PC's (D1, D8, D9, D10); D11
+//! `T_β = 2e5` (Table 3), `β⁻ = 1 − 5e-6`; D12 the soft update of `θ_d'` that Algorithm 3 omits
+//! is done every step, as in D3PC; D13 the actor is TD3's (`−Q_1`, every `h` updates, acting
+//! noise σ = 0.05); D14 evaluation is the deterministic mixture `β μ(s) + (1 − β) μ_p(s)` at the
+//! current β.
 
 use super::{parse_scalars, Agent, AlgoId, CommonConfig, Metrics};
 use crate::adam::AdamConfig;
@@ -150,9 +152,9 @@ impl Qpc {
         self.qp_next.resize(bsz, 0.0);
         self.critics.target_min(&batch.next_obs, &self.next_actions, &mut self.qp_next, self.par); // Q'_p = min_j Q'_j(s', μ_p'(s'))
         self.value.resize(bsz, 0.0);
-        mixed_next_value(self.beta.beta, &self.qd_next, &self.qp_next, &mut self.value); // eq. 35
+        mixed_next_value(self.beta.beta, &self.qd_next, &self.qp_next, &mut self.value); // Q'_dp of Algorithm 3
         self.y.resize(bsz, 0.0);
-        bootstrap_target(&batch.rewards, &batch.terminated, self.cfg.common.gamma, &self.value, &mut self.y); // eq. 34
+        bootstrap_target(&batch.rewards, &batch.terminated, self.cfg.common.gamma, &self.value, &mut self.y); // eq. 35
         self.critics.train(&batch.obs, &batch.actions, &self.y, self.par)
     }
 }
@@ -194,7 +196,7 @@ impl Agent for Qpc {
             self.actor.net.soft_update(tau);
         }
         self.critics.soft_update(tau);
-        self.qd.net.soft_update(tau); // Decision: Algorithm 3 omits it; done every step as in D3PC
+        self.qd.net.soft_update(tau); // D12: Algorithm 3 omits it; done every step as in D3PC
         Ok(metrics)
     }
 

@@ -4,10 +4,12 @@
 //! `1/M` critic scaling), eq. 30 (the KL variant SD2PC-KL, `kl_loss = true`), eq. 27 (expected
 //! per-dimension entropy) and the temperature loss of appendix A.4.
 //!
-//! ALGORITHMS.md Decisions followed: bin centres `c_n = −1 + (2n+1)/N`; entropy transfer factor
-//! `N/2` with true entropies; the critic of eq. 23 is evaluated at `s(t+1)`; the target entropy
-//! term uses the transfer too (one switch, `probability_transfer`, turns it off in the target and
-//! the temperature loss together); `log α` starts at 0 and is clipped to `[-10, 2]`.
+//! Decisions followed (`docs/ALGORITHMS.md#decisions`): D1 bin centres `c_n = −1 + (2n+1)/N`;
+//! D2 entropy transfer factor `N/2` with true entropies; D3 the critic of eq. 23 is evaluated at
+//! `s(t+1)`; D4 the target entropy term uses the transfer too (one switch, `probability_transfer`,
+//! turns it off in the target and the temperature loss together); D5 `log α` starts at 0, is
+//! trained on the expected per-dimension entropy and clipped to `[-10, 2]`; D6 one joint sample
+//! `ã ~ π(s)` per state for eqs. 24 and 30; D7 evaluation by the most likely bin.
 
 use super::{layer_sizes, parse_scalars, Agent, AlgoId, CommonConfig, Metrics};
 use crate::adam::{AdamConfig, BoundedScalar};

@@ -4,8 +4,10 @@
 //! every `h = 2` steps) and additionally `Q_d` from TD3's critics by eq. 33 every step.
 //! Evaluation uses `Q_d`'s greedy `μ(s)`: can TD3's critic train a decomposed discrete policy?
 //!
-//! ALGORITHMS.md Decision followed: the target action is TD3's own, `μ_p'(s')` plus clipped noise
-//! (Algorithm 5 prints `μ_p(s(T); θ_p)`).
+//! Decisions followed (`docs/ALGORITHMS.md#decisions`): D15 the target action is TD3's own,
+//! `μ_p'(s')` plus clipped noise (Algorithm 5 prints `μ_p(s(T); θ_p)`); D16 TD3's schedule (critic
+//! targets soft-updated with the actor every `h` updates; `Q_d'` neither updated nor read) and the
+//! paper's per-task learning rate for every network; D10 eq. 33 as in D3PC.
 
 use super::td3::{Td3, Td3Config};
 use super::{Agent, AlgoId, Metrics};

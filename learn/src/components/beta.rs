@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 pub struct BetaSchedule {
     /// Current β.
     pub beta: f64,
-    /// `T_β`: steps with β = 1 (ALGORITHMS.md, Decision: 2e5, Table 3).
+    /// `T_β`: steps with β = 1 (`docs/ALGORITHMS.md#d11`: 2e5, Table 3).
     pub t_beta: u64,
     /// `β⁻`: decay factor per step (default: 1 − 5e-6).
     pub decay: f64,

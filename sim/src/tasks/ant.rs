@@ -1,4 +1,5 @@
-//! Ant-v5 (TASKS.md §3.4): walk forward on four legs; healthy while the torso height is in range.
+//! Ant-v5 (`docs/TASKS.md#ant`): walk forward on four legs; healthy while the torso height is in
+//! range.
 
 use super::{control_cost, ResetNoise, StepContext, Task};
 use crate::env::Info;

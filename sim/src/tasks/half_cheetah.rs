@@ -1,4 +1,4 @@
-//! HalfCheetah-v5 (TASKS.md §3.3): run forward; never terminates.
+//! HalfCheetah-v5 (`docs/TASKS.md#halfcheetah`): run forward; never terminates.
 
 use super::{control_cost, ResetNoise, StepContext, Task};
 use crate::env::Info;

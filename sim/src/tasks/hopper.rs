@@ -1,4 +1,4 @@
-//! Hopper-v5 (TASKS.md §3.1): hop forward; healthy while upright.
+//! Hopper-v5 (`docs/TASKS.md#hopper`): hop forward; healthy while upright.
 
 use super::{planar, ResetNoise, StepContext, Task};
 use crate::env::Info;

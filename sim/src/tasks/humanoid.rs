@@ -1,4 +1,5 @@
-//! Humanoid-v5 (TASKS.md §3.5): walk forward; the reward uses the whole-body centre of mass.
+//! Humanoid-v5 (`docs/TASKS.md#humanoid`): walk forward; the reward uses the whole-body centre of
+//! mass.
 
 use super::{control_cost, ResetNoise, StepContext, Task};
 use crate::env::Info;

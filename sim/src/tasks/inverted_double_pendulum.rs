@@ -1,4 +1,5 @@
-//! InvertedDoublePendulum-v5 (TASKS.md §3.6): balance two poles on a cart; ends when the tip drops.
+//! InvertedDoublePendulum-v5 (`docs/TASKS.md#inverteddoublependulum`): balance two poles on a cart;
+//! ends when the tip drops.
 
 use super::{clip, ResetNoise, StepContext, Task};
 use crate::env::Info;
@@ -41,9 +42,9 @@ impl Task for InvertedDoublePendulum {
         9
     }
     /// `[x, sin q1, sin q2, cos q1, cos q2, clip(qvel, ±10), clip(qfrc_constraint[0], ±10)]`.
-    /// The slider's limit force is non-zero only while the cart presses on its ±1 stop; it is
-    /// measured over the last physics substep, so it reads 0 right after a reset or `set_state`
-    /// (MuJoCo computes it from the state itself).
+    /// The slider's limit force is non-zero only while the cart presses on its ±1 stop. The native
+    /// backend computes it from the state, as MuJoCo does; the Rapier backend measures it over the
+    /// last physics substep, so there it reads 0 right after a reset or `set_state`.
     fn observe(&self, world: &World) -> Vec<f64> {
         let (q, v) = (world.qpos(), world.qvel());
         let mut obs = vec![q[0], q[1].sin(), q[2].sin(), q[1].cos(), q[2].cos()];

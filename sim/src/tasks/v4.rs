@@ -1,5 +1,6 @@
-//! Gymnasium v4 semantics (TASKS.md §3.8) as thin layers over the v5 tasks: the physics, actions,
-//! health and reset noise are v5's; what changes is listed per task and composed from v5's terms.
+//! Gymnasium v4 semantics (`docs/TASKS.md#v4-and-v5`) as thin layers over the v5 tasks: the
+//! physics, actions, health and reset noise are v5's; what changes is listed per task and composed
+//! from v5's terms.
 //!
 //! 1. The healthy bonus is paid on every step while `terminate_when_unhealthy` (the final,
 //!    unhealthy step too), and otherwise only while healthy; IDP always pays it.

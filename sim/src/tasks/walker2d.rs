@@ -1,4 +1,4 @@
-//! Walker2d-v5 (TASKS.md §3.2): walk forward on two legs; healthy while upright.
+//! Walker2d-v5 (`docs/TASKS.md#walker2d`): walk forward on two legs; healthy while upright.
 
 use super::{planar, ResetNoise, StepContext, Task};
 use crate::env::Info;

@@ -1,5 +1,5 @@
-//! Derived quantities in MuJoCo's definitions (TASKS.md §2), indexed like MuJoCo's arrays: entry 0
-//! is the world body (all zeros), then the bodies in MuJoCo's order.
+//! Derived quantities in MuJoCo's definitions (`docs/TASKS.md#mujoco-conventions`), indexed like
+//! MuJoCo's arrays: entry 0 is the world body (all zeros), then the bodies in MuJoCo's order.
 
 use super::world::RapierWorld;
 use rapier3d::prelude::*;
