@@ -1,32 +1,31 @@
-//! Episode behaviour of the six tasks next to MuJoCo's (measured with Gymnasium 1.4.0 and mujoco
-//! 4.0.1; see `mujoco_reference` for where the figures come from): zero-action episodes end as MuJoCo's do (the Ant stands all 1000
-//! steps, HalfCheetah's return stays near 0, the Humanoid falls within 30–60 steps, Hopper and
-//! Walker2d fall within MuJoCo's mean ± 3 standard deviations, the pendulum within 20 steps);
-//! random- and zero-action returns are printed beside MuJoCo's. Also, for every task: spaces,
-//! determinism under a seed, `truncated` at step 1000, no NaN in 10 000 random steps with resets,
-//! and clear errors for bad actions.
+//! Episode behaviour of the six tasks on the Rapier backend next to MuJoCo's (the native backend
+//! reproduces MuJoCo's episodes step for step: `tests/native_episodes.rs`): zero-action episodes
+//! end as MuJoCo's do (the Ant stands all 1000 steps, HalfCheetah's return stays near 0, the
+//! Humanoid falls within 30–60 steps, Hopper and Walker2d fall within MuJoCo's mean ± 3 standard
+//! deviations, the pendulum within 20 steps); random- and zero-action returns are printed beside
+//! MuJoCo's. Also, for every task: spaces, determinism under a seed, `truncated` at step 1000, no
+//! NaN in 10 000 random steps with resets, and clear errors for bad actions.
+//! MuJoCo's figures come from the `episodes` of `tests/golden/<task>.json` (reset seeds 0–4;
+//! regenerate with `python scripts/mujoco_reference.py`).
+
+mod common;
 
 use rand::{Rng, SeedableRng};
 use sim::{make_on, Env, Physics, TaskId};
 
-/// MuJoCo's zero- and random-action statistics over reset seeds 0–4 of the v5 tasks:
-/// (zero length mean, sd, zero return mean, sd, random length mean, random return mean).
-///
-/// The zero-action figures are the mean and population standard deviation of `zero_length` and
-/// `zero_return` in the `episodes` of `tests/golden/<task>.json` (`scripts/mujoco_reference.py`;
-/// `docs/TASKS.md#reference-episode-statistics`). The random-action figures are from an earlier
-/// measurement with the same action generator, `default_rng(seed + 1000).uniform`, that the
-/// golden files do not record; their random rollouts (actions rounded to 6 digits) give the same
-/// means for four tasks, but not for Ant (length 29.2) and HalfCheetah (return −364.9).
+/// MuJoCo's statistics over reset seeds 0–4 of the v5 task: (zero-action length mean, population
+/// sd, zero-action return mean, sd, random-action length mean, random-action return mean).
 fn mujoco_reference(task: TaskId) -> (f64, f64, f64, f64, f64, f64) {
-    match task {
-        TaskId::Hopper => (148.4, 19.8, 146.56, 26.61, 16.6, 13.02),
-        TaskId::Walker2d => (126.4, 28.5, 97.77, 12.80, 14.2, -0.54),
-        TaskId::HalfCheetah => (1000.0, 0.0, -0.20, 0.71, 1000.0, -346.01),
-        TaskId::Ant => (1000.0, 0.0, 994.09, 3.35, 36.8, -15.46),
-        TaskId::Humanoid => (40.0, 0.0, 198.57, 1.37, 19.8, 92.08),
-        TaskId::InvertedDoublePendulum => (8.8, 0.4, 70.81, 3.65, 6.2, 46.44),
-    }
+    let g = common::golden(task);
+    let stats = |v: Vec<f64>| {
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        (m, (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt())
+    };
+    let (zl, zl_sd) = stats(g.episodes.iter().map(|e| e.zero_length as f64).collect());
+    let (zr, zr_sd) = stats(g.episodes.iter().map(|e| e.zero_return).collect());
+    let (rl, _) = stats(g.episodes.iter().map(|e| e.random_length as f64).collect());
+    let (rr, _) = stats(g.episodes.iter().map(|e| e.random_rewards[..e.random_length.min(e.random_rewards.len())].iter().sum()).collect());
+    (zl, zl_sd, zr, zr_sd, rl, rr)
 }
 
 /// (length, return) of one episode with the given policy.

@@ -1,7 +1,7 @@
 //! Ant-v5 (`docs/TASKS.md#ant`): walk forward on four legs; healthy while the torso height is in
 //! range.
 
-use super::{control_cost, ResetNoise, StepContext, Task};
+use super::{control_cost, ResetNoise, Reward, StepContext, Task};
 use crate::env::Info;
 use crate::physics::World;
 use crate::task_id::TaskId;
@@ -94,25 +94,31 @@ impl Task for Ant {
         let torso = world.xpos()[1]; // main_body = 1: the torso frame
         [torso[0], torso[1]]
     }
-    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
+    fn reward(&self, s: &StepContext) -> Reward {
         let healthy = self.is_healthy(s.world);
-        let forward = self.cfg.forward_reward_weight * s.velocity[0];
-        let survive = if healthy { self.cfg.healthy_reward } else { 0.0 };
-        let ctrl = control_cost(self.cfg.ctrl_cost_weight, s.action);
-        let contact = self.cfg.contact_cost_weight * self.clipped_contact_forces(s.world).iter().map(|f| f * f).sum::<f64>();
+        Reward {
+            forward: self.cfg.forward_reward_weight * s.velocity[0],
+            survive: if healthy { self.cfg.healthy_reward } else { 0.0 },
+            ctrl_cost: control_cost(self.cfg.ctrl_cost_weight, s.action),
+            contact_cost: self.cfg.contact_cost_weight * self.clipped_contact_forces(s.world).iter().map(|f| f * f).sum::<f64>(),
+            healthy,
+            terminated: !healthy && self.cfg.terminate_when_unhealthy,
+            ..Reward::default()
+        }
+    }
+    fn info(&self, s: &StepContext, r: &Reward) -> Info {
         let q = s.world.qpos();
-        let info = Info::from([
+        Info::from([
             ("x_position", q[0]),
             ("y_position", q[1]),
             ("distance_from_origin", q[0].hypot(q[1])),
             ("x_velocity", s.velocity[0]),
             ("y_velocity", s.velocity[1]),
-            ("reward_forward", forward),
-            ("reward_ctrl", -ctrl),
-            ("reward_contact", -contact),
-            ("reward_survive", survive),
-        ]);
-        (forward + survive - ctrl - contact, !healthy && self.cfg.terminate_when_unhealthy, info)
+            ("reward_forward", r.forward),
+            ("reward_ctrl", -r.ctrl_cost),
+            ("reward_contact", -r.contact_cost),
+            ("reward_survive", r.survive),
+        ])
     }
     fn reset_noise(&self) -> ResetNoise {
         ResetNoise::UniformGaussian(self.cfg.reset_noise_scale)

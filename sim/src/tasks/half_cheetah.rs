@@ -1,6 +1,6 @@
 //! HalfCheetah-v5 (`docs/TASKS.md#halfcheetah`): run forward; never terminates.
 
-use super::{control_cost, ResetNoise, StepContext, Task};
+use super::{control_cost, ResetNoise, Reward, StepContext, Task};
 use crate::env::Info;
 use crate::physics::World;
 use crate::task_id::TaskId;
@@ -52,11 +52,17 @@ impl Task for HalfCheetah {
     fn position(&self, world: &World) -> [f64; 2] {
         [world.qpos()[0], 0.0]
     }
-    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
-        let forward = self.cfg.forward_reward_weight * s.velocity[0];
-        let ctrl = control_cost(self.cfg.ctrl_cost_weight, s.action);
-        let info = Info::from([("x_position", s.world.qpos()[0]), ("x_velocity", s.velocity[0]), ("reward_forward", forward), ("reward_ctrl", -ctrl)]);
-        (forward - ctrl, false, info)
+    /// No health rule and no termination: every episode runs to the time limit.
+    fn reward(&self, s: &StepContext) -> Reward {
+        Reward {
+            forward: self.cfg.forward_reward_weight * s.velocity[0],
+            ctrl_cost: control_cost(self.cfg.ctrl_cost_weight, s.action),
+            healthy: true,
+            ..Reward::default()
+        }
+    }
+    fn info(&self, s: &StepContext, r: &Reward) -> Info {
+        Info::from([("x_position", s.world.qpos()[0]), ("x_velocity", s.velocity[0]), ("reward_forward", r.forward), ("reward_ctrl", -r.ctrl_cost)])
     }
     fn reset_noise(&self) -> ResetNoise {
         ResetNoise::UniformGaussian(self.cfg.reset_noise_scale)

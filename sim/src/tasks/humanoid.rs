@@ -1,7 +1,7 @@
 //! Humanoid-v5 (`docs/TASKS.md#humanoid`): walk forward; the reward uses the whole-body centre of
 //! mass.
 
-use super::{control_cost, ResetNoise, StepContext, Task};
+use super::{control_cost, ResetNoise, Reward, StepContext, Task};
 use crate::env::Info;
 use crate::physics::World;
 use crate::task_id::TaskId;
@@ -105,17 +105,24 @@ impl Task for Humanoid {
         let (x, y) = masses.iter().zip(&xi[1..]).fold((0.0, 0.0), |(x, y), (m, p)| (x + m * p[0], y + m * p[1]));
         [x / total, y / total]
     }
-    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
+    fn reward(&self, s: &StepContext) -> Reward {
         let healthy = self.is_healthy(s.world);
-        let forward = self.cfg.forward_reward_weight * s.velocity[0];
-        let survive = if healthy { self.cfg.healthy_reward } else { 0.0 };
-        let ctrl = control_cost(self.cfg.ctrl_cost_weight, s.action);
         let raw = self.cfg.contact_cost_weight * s.world.cfrc_ext().iter().flatten().map(|f| f * f).sum::<f64>();
-        let contact = raw.clamp(self.cfg.contact_cost_range.0, self.cfg.contact_cost_range.1);
+        Reward {
+            forward: self.cfg.forward_reward_weight * s.velocity[0],
+            survive: if healthy { self.cfg.healthy_reward } else { 0.0 },
+            ctrl_cost: control_cost(self.cfg.ctrl_cost_weight, s.action),
+            contact_cost: raw.clamp(self.cfg.contact_cost_range.0, self.cfg.contact_cost_range.1),
+            healthy,
+            terminated: !healthy && self.cfg.terminate_when_unhealthy,
+            ..Reward::default()
+        }
+    }
+    fn info(&self, s: &StepContext, r: &Reward) -> Info {
         let q = s.world.qpos();
         let (tendon_length, tendon_velocity) = self.tendons(s.world);
         // Gymnasium's `tendon_length` and `tendon_velocity` arrays, one key per tendon.
-        let info = Info::from([
+        Info::from([
             ("x_position", q[0]),
             ("y_position", q[1]),
             ("tendon_length_0", tendon_length[0]),
@@ -125,12 +132,11 @@ impl Task for Humanoid {
             ("distance_from_origin", q[0].hypot(q[1])),
             ("x_velocity", s.velocity[0]),
             ("y_velocity", s.velocity[1]),
-            ("reward_survive", survive),
-            ("reward_forward", forward),
-            ("reward_ctrl", -ctrl),
-            ("reward_contact", -contact),
-        ]);
-        (forward + survive - ctrl - contact, !healthy && self.cfg.terminate_when_unhealthy, info)
+            ("reward_survive", r.survive),
+            ("reward_forward", r.forward),
+            ("reward_ctrl", -r.ctrl_cost),
+            ("reward_contact", -r.contact_cost),
+        ])
     }
     fn reset_noise(&self) -> ResetNoise {
         ResetNoise::Uniform(self.cfg.reset_noise_scale)

@@ -1,7 +1,7 @@
 //! InvertedDoublePendulum-v5 (`docs/TASKS.md#inverteddoublependulum`): balance two poles on a cart;
 //! ends when the tip drops.
 
-use super::{clip, ResetNoise, StepContext, Task};
+use super::{clip, ResetNoise, Reward, StepContext, Task};
 use crate::env::Info;
 use crate::physics::World;
 use crate::task_id::TaskId;
@@ -55,15 +55,21 @@ impl Task for InvertedDoublePendulum {
     fn position(&self, _world: &World) -> [f64; 2] {
         [0.0, 0.0]
     }
-    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
+    fn reward(&self, s: &StepContext) -> Reward {
         let tip = s.world.site_xpos()[0];
         let terminated = tip[2] <= 1.0;
         let v = s.world.qvel();
-        let distance = 0.01 * tip[0] * tip[0] + (tip[2] - 2.0).powi(2);
-        let velocity = 1e-3 * v[1] * v[1] + 5e-3 * v[2] * v[2];
-        let survive = if terminated { 0.0 } else { self.cfg.healthy_reward };
-        let info = Info::from([("reward_survive", survive), ("distance_penalty", -distance), ("velocity_penalty", -velocity)]);
-        (survive - distance - velocity, terminated, info)
+        Reward {
+            survive: if terminated { 0.0 } else { self.cfg.healthy_reward },
+            distance_penalty: 0.01 * tip[0] * tip[0] + (tip[2] - 2.0).powi(2),
+            velocity_penalty: 1e-3 * v[1] * v[1] + 5e-3 * v[2] * v[2],
+            healthy: !terminated,
+            terminated,
+            ..Reward::default()
+        }
+    }
+    fn info(&self, _s: &StepContext, r: &Reward) -> Info {
+        Info::from([("reward_survive", r.survive), ("distance_penalty", -r.distance_penalty), ("velocity_penalty", -r.velocity_penalty)])
     }
     fn reset_noise(&self) -> ResetNoise {
         ResetNoise::UniformGaussian(self.cfg.reset_noise_scale)

@@ -55,12 +55,43 @@ pub trait Task: Send {
     fn observe(&self, world: &World) -> Vec<f64>;
     /// The point whose velocity enters the reward (x, y).
     fn position(&self, world: &World) -> [f64; 2];
-    /// Reward, whether the state is terminal, and the named terms.
-    fn reward(&self, step: &StepContext) -> (f64, bool, Info);
+    /// The step's reward as named terms, and whether the state is terminal.
+    fn reward(&self, step: &StepContext) -> Reward;
+    /// Gymnasium's `info` of the step (its version's keys), from the step and its reward.
+    fn info(&self, step: &StepContext, reward: &Reward) -> Info;
     /// Reset noise added to `qpos0` and zero velocity.
     fn reset_noise(&self) -> ResetNoise;
     /// The info of `reset`.
     fn reset_info(&self, world: &World) -> Info;
+}
+
+/// A step's reward as the named terms Gymnasium sums (every cost positive), and whether the
+/// state is terminal.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Reward {
+    /// The forward term (`reward_forward`; HalfCheetah-v4 calls it `reward_run`, Humanoid-v4 `reward_linvel`).
+    pub forward: f64,
+    /// The healthy bonus paid (`reward_survive`).
+    pub survive: f64,
+    /// The control cost (`reward_ctrl` is its negation).
+    pub ctrl_cost: f64,
+    /// The contact cost (`reward_contact` is its negation).
+    pub contact_cost: f64,
+    /// The pendulum's tip-distance penalty (`distance_penalty` is its negation).
+    pub distance_penalty: f64,
+    /// The pendulum's velocity penalty (`velocity_penalty` is its negation).
+    pub velocity_penalty: f64,
+    /// Whether the state is healthy (the tasks without a health rule: always).
+    pub healthy: bool,
+    /// Whether the episode ends here.
+    pub terminated: bool,
+}
+
+impl Reward {
+    /// The reward: the bonus and forward term less every cost.
+    pub fn total(&self) -> f64 {
+        self.forward + self.survive - self.ctrl_cost - self.contact_cost - self.distance_penalty - self.velocity_penalty
+    }
 }
 
 /// How `reset` perturbs the reference state.
@@ -138,8 +169,10 @@ impl<T: Task> TaskEnv<T> {
         let after = self.task.position(&self.world);
         let dt = self.dt();
         let velocity = [(after[0] - before[0]) / dt, (after[1] - before[1]) / dt];
-        let (reward, terminal, info) = self.task.reward(&StepContext { world: &self.world, action, velocity });
-        (self.task.observe(&self.world), reward, terminal, info)
+        let step = StepContext { world: &self.world, action, velocity };
+        let reward = self.task.reward(&step);
+        let info = self.task.info(&step, &reward);
+        (self.task.observe(&self.world), reward.total(), reward.terminated, info)
     }
 }
 

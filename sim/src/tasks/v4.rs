@@ -11,26 +11,21 @@
 //! 5. IDP-v4 observes all three entries of `qfrc_constraint` (11).
 //! 6. v4's info keys, and an empty reset info.
 
-use super::{Ant, HalfCheetah, Hopper, Humanoid, InvertedDoublePendulum, ResetNoise, StepContext, Task, Walker2d};
+use super::{Ant, HalfCheetah, Hopper, Humanoid, InvertedDoublePendulum, ResetNoise, Reward, StepContext, Task, Walker2d};
 use crate::env::Info;
 use crate::error::Result;
 use crate::model::Model;
 use crate::physics::World;
 use crate::task_id::{GymVersion, TaskId};
 
-/// v4's bonus rule (item 1), from v5's `reward_survive` (the bonus while healthy, else 0): with
-/// `terminate_when_unhealthy` v4 pays the bonus on every step, otherwise exactly as v5 does.
-fn v4_bonus(survive_v5: f64, terminate_when_unhealthy: bool, healthy_reward: f64) -> f64 {
+/// v4's bonus rule (item 1) applied to v5's reward: with `terminate_when_unhealthy` v4 pays the
+/// bonus on every step (the final, unhealthy one too), otherwise exactly as v5 does.
+fn v4_bonus(v5: Reward, terminate_when_unhealthy: bool, healthy_reward: f64) -> Reward {
     if terminate_when_unhealthy {
-        healthy_reward
+        Reward { survive: healthy_reward, ..v5 }
     } else {
-        survive_v5
+        v5
     }
-}
-
-/// A term of a v5 info.
-fn term(info: &Info, key: &str) -> f64 {
-    info[key]
 }
 
 /// The methods every v4 layer shares: the version, v5's reference point and reset noise, and
@@ -106,12 +101,12 @@ impl<T: PlanarWalker> Task for PlanarV4<T> {
     fn observe(&self, world: &World) -> Vec<f64> {
         self.0.observe(world)
     }
-    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
-        let (r, terminated, info) = self.0.reward(s);
+    fn reward(&self, s: &StepContext) -> Reward {
         let (terminate_when_unhealthy, healthy_reward) = self.0.bonus_options();
-        let survive = term(&info, "reward_survive");
-        let r = r - survive + v4_bonus(survive, terminate_when_unhealthy, healthy_reward);
-        (r, terminated, Info::from([("x_position", term(&info, "x_position")), ("x_velocity", term(&info, "x_velocity"))]))
+        v4_bonus(self.0.reward(s), terminate_when_unhealthy, healthy_reward)
+    }
+    fn info(&self, s: &StepContext, _r: &Reward) -> Info {
+        Info::from([("x_position", s.world.qpos()[0]), ("x_velocity", s.velocity[0])])
     }
 }
 
@@ -126,16 +121,13 @@ impl Task for HalfCheetahV4 {
     fn observe(&self, world: &World) -> Vec<f64> {
         self.0.observe(world)
     }
-    /// v5's reward; `reward_forward` was called `reward_run`.
-    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
-        let (r, terminated, info) = self.0.reward(s);
-        let info = Info::from([
-            ("x_position", term(&info, "x_position")),
-            ("x_velocity", term(&info, "x_velocity")),
-            ("reward_run", term(&info, "reward_forward")),
-            ("reward_ctrl", term(&info, "reward_ctrl")),
-        ]);
-        (r, terminated, info)
+    /// v5's reward.
+    fn reward(&self, s: &StepContext) -> Reward {
+        self.0.reward(s)
+    }
+    /// `reward_forward` was called `reward_run`.
+    fn info(&self, s: &StepContext, r: &Reward) -> Info {
+        Info::from([("x_position", s.world.qpos()[0]), ("x_velocity", s.velocity[0]), ("reward_run", r.forward), ("reward_ctrl", -r.ctrl_cost)])
     }
 }
 
@@ -157,30 +149,27 @@ impl Task for AntV4 {
         }
         obs
     }
-    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
-        let (_, terminated, info) = self.base.reward(s);
+    /// v5's terms with v4's bonus; the contact cost only with `use_contact_forces`.
+    fn reward(&self, s: &StepContext) -> Reward {
         let c = &self.base.cfg;
-        let forward = term(&info, "reward_forward");
-        let bonus = v4_bonus(term(&info, "reward_survive"), c.terminate_when_unhealthy, c.healthy_reward);
-        let (ctrl, contact) = (-term(&info, "reward_ctrl"), -term(&info, "reward_contact"));
-        let cost = if self.use_contact_forces { ctrl + contact } else { ctrl };
+        let r = v4_bonus(self.base.reward(s), c.terminate_when_unhealthy, c.healthy_reward);
+        Reward { contact_cost: if self.use_contact_forces { r.contact_cost } else { 0.0 }, ..r }
+    }
+    /// Positions from the torso's frame, not `qpos`.
+    fn info(&self, s: &StepContext, r: &Reward) -> Info {
         let torso = s.world.xpos()[1];
-        let mut out = Info::from([
-            ("reward_forward", forward),
-            ("reward_ctrl", -ctrl),
-            ("reward_survive", bonus),
+        Info::from([
+            ("reward_forward", r.forward),
+            // As Ant-v4 does: with contact forces on, `reward_ctrl` reports the contact cost.
+            ("reward_ctrl", if self.use_contact_forces { -r.contact_cost } else { -r.ctrl_cost }),
+            ("reward_survive", r.survive),
             ("x_position", torso[0]),
             ("y_position", torso[1]),
             ("distance_from_origin", torso[0].hypot(torso[1])),
-            ("x_velocity", term(&info, "x_velocity")),
-            ("y_velocity", term(&info, "y_velocity")),
-            ("forward_reward", forward),
-        ]);
-        if self.use_contact_forces {
-            // As Ant-v4 does: with contact forces on, `reward_ctrl` reports the contact cost.
-            out.insert("reward_ctrl", -contact);
-        }
-        (forward + bonus - cost, terminated, out)
+            ("x_velocity", s.velocity[0]),
+            ("y_velocity", s.velocity[1]),
+            ("forward_reward", r.forward),
+        ])
     }
 }
 
@@ -204,25 +193,25 @@ impl Task for HumanoidV4 {
         obs.extend(world.cfrc_ext().iter().flatten());
         obs
     }
-    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
-        let (_, terminated, info) = self.0.reward(s);
+    /// v5's terms with v4's bonus and no contact cost.
+    fn reward(&self, s: &StepContext) -> Reward {
         let c = &self.0.cfg;
-        let forward = term(&info, "reward_forward");
-        let bonus = v4_bonus(term(&info, "reward_survive"), c.terminate_when_unhealthy, c.healthy_reward);
-        let ctrl = -term(&info, "reward_ctrl");
+        Reward { contact_cost: 0.0, ..v4_bonus(self.0.reward(s), c.terminate_when_unhealthy, c.healthy_reward) }
+    }
+    /// v4's keys; positions from the centre of mass.
+    fn info(&self, s: &StepContext, r: &Reward) -> Info {
         let com = self.0.position(s.world);
-        let out = Info::from([
-            ("reward_linvel", forward),
-            ("reward_quadctrl", -ctrl),
-            ("reward_alive", bonus),
+        Info::from([
+            ("reward_linvel", r.forward),
+            ("reward_quadctrl", -r.ctrl_cost),
+            ("reward_alive", r.survive),
             ("x_position", com[0]),
             ("y_position", com[1]),
             ("distance_from_origin", com[0].hypot(com[1])),
-            ("x_velocity", term(&info, "x_velocity")),
-            ("y_velocity", term(&info, "y_velocity")),
-            ("forward_reward", forward),
-        ]);
-        (forward + bonus - ctrl, terminated, out)
+            ("x_velocity", s.velocity[0]),
+            ("y_velocity", s.velocity[1]),
+            ("forward_reward", r.forward),
+        ])
     }
 }
 
@@ -234,16 +223,19 @@ impl Task for InvertedDoublePendulumV4 {
     fn observation_dim(&self) -> usize {
         11
     }
-    /// v5's observation with the hinges' `qfrc_constraint` entries too: 0, as the hinges have
-    /// no limits and the model no contacts.
+    /// v5's observation with the hinges' `qfrc_constraint` entries too (0: the hinges have no
+    /// limits and the model no contacts).
     fn observe(&self, world: &World) -> Vec<f64> {
         let mut obs = self.0.observe(world);
-        obs.extend([0.0, 0.0]);
+        obs.extend(world.qfrc_constraint()[1..3].iter().map(|f| f.clamp(-10.0, 10.0)));
         obs
     }
-    /// The bonus is paid on the terminal step too; the info is empty.
-    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
-        let (r, terminated, info) = self.0.reward(s);
-        (r - term(&info, "reward_survive") + self.0.cfg.healthy_reward, terminated, Info::new())
+    /// The bonus is paid on the terminal step too.
+    fn reward(&self, s: &StepContext) -> Reward {
+        Reward { survive: self.0.cfg.healthy_reward, ..self.0.reward(s) }
+    }
+    /// v4's info is empty.
+    fn info(&self, _s: &StepContext, _r: &Reward) -> Info {
+        Info::new()
     }
 }

@@ -1,6 +1,6 @@
 //! Walker2d-v5 (`docs/TASKS.md#walker2d`): walk forward on two legs; healthy while upright.
 
-use super::{planar, ResetNoise, StepContext, Task};
+use super::{planar, ResetNoise, Reward, StepContext, Task};
 use crate::env::Info;
 use crate::physics::World;
 use crate::task_id::TaskId;
@@ -74,11 +74,12 @@ impl Task for Walker2d {
     fn position(&self, world: &World) -> [f64; 2] {
         [world.qpos()[0], 0.0]
     }
-    fn reward(&self, s: &StepContext) -> (f64, bool, Info) {
-        let healthy = self.is_healthy(s.world);
+    fn reward(&self, s: &StepContext) -> Reward {
         let c = &self.cfg;
-        let (reward, info) = planar::reward(s, c.forward_reward_weight, c.ctrl_cost_weight, c.healthy_reward, healthy);
-        (reward, !healthy && c.terminate_when_unhealthy, info)
+        planar::reward(s, c.forward_reward_weight, c.ctrl_cost_weight, c.healthy_reward, self.is_healthy(s.world), c.terminate_when_unhealthy)
+    }
+    fn info(&self, s: &StepContext, r: &Reward) -> Info {
+        planar::info(s, r)
     }
     fn reset_noise(&self) -> ResetNoise {
         ResetNoise::Uniform(self.cfg.reset_noise_scale)
