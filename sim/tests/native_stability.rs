@@ -99,3 +99,34 @@ stability_tests!(TaskId::HalfCheetah, half_cheetah_random, half_cheetah_saturate
 stability_tests!(TaskId::Ant, ant_random, ant_saturated);
 stability_tests!(TaskId::Humanoid, humanoid_random, humanoid_saturated);
 stability_tests!(TaskId::InvertedDoublePendulum, pendulum_random, pendulum_saturated);
+
+/// What the Rapier backend does under the same saturated actions, for `docs/PHYSICS.md`: run with
+/// `cargo test --release -p d2pc-sim --test native_stability rapier_under_saturated_actions -- --ignored --nocapture`.
+/// A measurement, not a check (the Rapier backend is kept as it is): it prints the deepest point
+/// of one run per pattern, or the step at which the run diverged, beside MuJoCo's median.
+#[test]
+#[ignore = "a measurement for the docs; the Rapier backend has no depth bound"]
+fn rapier_under_saturated_actions() {
+    for task in [TaskId::Hopper, TaskId::Walker2d, TaskId::HalfCheetah, TaskId::Ant, TaskId::Humanoid] {
+        let g = golden(task);
+        let model = Model::builtin(task).unwrap();
+        let (lo, hi): (Vec<f64>, Vec<f64>) = model.companion.actuator.iter().map(|a| (a.ctrlrange[0], a.ctrlrange[1])).unzip();
+        for (name, reference) in [("plus", &g.saturated.plus), ("minus", &g.saturated.minus), ("alternating", &g.saturated.alternating)] {
+            let mut world = World::new(model.clone(), Physics::Rapier).unwrap();
+            world.set_state(&g.episodes[0].reset_qpos, &g.episodes[0].reset_qvel).unwrap();
+            let mut lowest = f64::INFINITY;
+            let mut outcome = String::from("finite");
+            for step in 0..10_000 {
+                let a = if name == "plus" || (name == "alternating" && step % 2 == 0) { &hi } else { &lo };
+                world.set_ctrl(a).unwrap();
+                if let Err(e) = world.control_step() {
+                    outcome = format!("diverged at step {step}: {e}");
+                    break;
+                }
+                lowest = lowest.min(world.lowest_geom_point());
+            }
+            let theirs = reference.clone().map(median).unwrap_or(f64::NAN);
+            println!("| {} | {name} | {:.3} | {:.3} | {outcome} |", task.name(), lowest, theirs);
+        }
+    }
+}
