@@ -1,5 +1,6 @@
 //! `d2pc`: train, evaluate and benchmark the decomposed discrete policy-critic algorithms on the
-//! Rapier reimplementation of the Gymnasium MuJoCo tasks. This file parses and dispatches only.
+//! Gymnasium MuJoCo tasks of `sim` (MuJoCo's formulation in Rust, or Rapier). This file parses and
+//! dispatches only.
 
 mod checkpoint;
 mod commands;

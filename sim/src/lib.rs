@@ -1,31 +1,33 @@
-//! `sim`: the six Gymnasium MuJoCo locomotion tasks on Rapier multibodies.
+//! `sim`: the six Gymnasium MuJoCo locomotion tasks, on MuJoCo's own formulation (the native
+//! backend, f64) or on Rapier multibodies.
 //!
 //! # Map
 //! - [`task_id`]: the registry of the six tasks (names, Gymnasium ids, space sizes).
 //! - [`error`]: the crate's error type.
 //! - [`model`]: URDF + companion loading; the six converted models are embedded.
-//! - [`physics`]: the Rapier multibody [`World`](physics::World) in MuJoCo's conventions.
-//! - [`env`]: the [`Env`] interface, [`TimeLimit`] and the registry [`make`].
+//! - [`physics`]: the [`World`](physics::World) interface over the two backends,
+//!   [`native`](physics::native) (the default) and [`rapier`](physics::rapier).
+//! - [`env`]: the [`Env`] interface, [`TimeLimit`] and the registry [`make`] / [`make_on`].
 //! - [`tasks`]: the six Gymnasium v5 tasks, one short file each, and their v4 variants.
 //!
 //! # Differences from MuJoCo
-//! - Rapier's solver, not MuJoCo's: rigid-ish contacts (critically damped floor contacts) instead of
-//!   MuJoCo's soft `solref`/`solimp` ones, and a first-order integrator instead of RK4; the one-step
-//!   fidelity is measured in `tests/dynamics_parity.rs`.
-//! - f32 state (Rapier's precision) instead of f64.
-//! - Joint limits soft through Rapier's limit softness, mapped from each joint's `solref_limit`
-//!   with a calibrated factor (`PhysicsSettings::limit_frequency_scale`), engaged only past the limit;
-//!   MuJoCo's impedance (`solimp_limit`) is kept by holding back the actuator force that pushes into
-//!   an engaged limit by `1 − d` (`physics/limits.rs`), not by MuJoCo's constraint solve.
-//! - `cfrc_ext` comes from the last Rapier substep's contact impulses.
-//! - The planar roots (`rootx`, `rootz`, `rooty`) are one free Rapier root held to the plane, not
-//!   three joints: built joint by joint, Rapier gave their trees almost no floor friction
-//!   (`physics/joint_chains.rs`).
+//! The native backend reproduces MuJoCo 4.0.1's step to round-off (`docs/PHYSICS.md`,
+//! `docs/FIDELITY.md`), except:
+//! - Humanoid: MuJoCo runs PGS for 50 iterations, the native backend converges Newton on the same
+//!   convex problem (median one-step difference 3.5e-7 of a step's velocity change);
+//! - `reset(seed)` draws Gymnasium's reset noise from PCG-64 (`rand_pcg`), not NumPy's generator:
+//!   set Gymnasium's reset states with `set_state` to start where it does.
+//!
+//! The Rapier backend uses Rapier's solver and contacts in f32, with MuJoCo's state layout,
+//! actuation and contact filter (`docs/PHYSICS.md#the-rapier-backend`).
 //!
 //! # Limitations
-//! - InvertedDoublePendulum's slider limit force is recovered from the last substep's momentum
-//!   balance while the cart is at its stop (Rapier keeps no multibody limit impulses).
-//! - Humanoid self-contacts use the floor's friction rule (MuJoCo's condim 1 makes them frictionless).
+//! - The native backend loads only what these models use: slide, hinge and free joints; plane,
+//!   sphere and capsule geoms; pyramidal cones with condim 1 or 3; motors on joints. Anything else
+//!   is a clear error when the model loads.
+//! - On the Rapier backend, `cfrc_ext` comes from the last substep's contact impulses,
+//!   `qfrc_constraint` holds only a root slide's limit force, and Humanoid's self-contacts use the
+//!   floor's friction rule.
 
 pub mod env;
 pub mod error;
