@@ -7,7 +7,7 @@
 //! - [`model`]: URDF + companion loading; the six converted models are embedded.
 //! - [`physics`]: the [`World`](physics::World) interface over the two backends,
 //!   [`native`](physics::native) (the default) and [`rapier`](physics::rapier).
-//! - [`env`]: the [`Env`] interface, [`TimeLimit`] and the registry [`make`] / [`make_on`].
+//! - [`env`](mod@env): the [`Env`] interface, [`TimeLimit`] and the registry [`make`] / [`make_on`].
 //! - [`tasks`]: the six Gymnasium v5 tasks, one short file each, and their v4 variants.
 //!
 //! # Differences from MuJoCo

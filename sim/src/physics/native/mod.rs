@@ -1,15 +1,18 @@
 //! The native backend: MuJoCo's own formulation in `f64`, written from its documentation.
 //!
 //! One physics step is MuJoCo's `mj_step` for these models:
-//! 1. position: [`kinematics`], centre-of-mass quantities, the mass matrix and its factor
-//!    ([`mass_matrix`]), [`collision`], and the constraint rows ([`constraint`]);
-//! 2. velocity: body velocities, passive forces and the bias `c(q, v)` ([`dynamics`]);
+//! 1. position: kinematics (`kinematics.rs`), centre-of-mass quantities, the mass matrix and its
+//!    factor (`mass_matrix.rs`), collision (`collision.rs`) and the constraint rows
+//!    (`constraint.rs`);
+//! 2. velocity: body velocities, passive forces and the bias `c(q, v)` (`dynamics.rs`);
 //! 3. actuation, `qacc_smooth = M⁻¹ (qfrc_passive − qfrc_bias + qfrc_actuator)`;
-//! 4. the convex constraint problem ([`solver`]), giving `qacc` and the constraint forces;
-//! 5. the [`integrator`]: Euler with implicit damping, or RK4 with a full pass per stage.
+//! 4. the convex constraint problem (`solver.rs`), giving `qacc` and the constraint forces;
+//! 5. the integrator (`integrator.rs`): Euler with implicit damping, or RK4 with a full pass per
+//!    stage.
 //!
-//! The model constants come from [`model`] (with `invweight0` from [`invweight`]); all state
-//! lives in [`data`], sized once, so stepping never allocates.
+//! The model constants come from `model.rs` (with `invweight0` from `invweight.rs`); all state
+//! lives in `data.rs`, sized once, so stepping never allocates. `docs/PHYSICS.md` describes each
+//! stage.
 
 mod collision;
 mod constraint;
