@@ -132,8 +132,30 @@ def geom_name(m, g):
     return name if name else f"geom{g}"
 
 
-def convert(task, xml, frame_skip):
-    m = mujoco.MjModel.from_xml_path(os.path.join(ASSETS, xml))
+# Test-only variants (not embedded in the binary): a model with a feature the six leave unused,
+# written to tests/golden/models/ beside MuJoCo's reference data for it.
+# name -> (XML file, frame_skip, a change to the XML text)
+TEST_VARIANTS = {
+    # Dry friction on every joint (the default class's joints, roots included): friction-loss rows.
+    "hopper_frictionloss": ("hopper.xml", 4, lambda xml: xml.replace('<joint armature="1" damping="1" limited="true"/>', '<joint armature="1" damping="1" frictionloss="2" limited="true"/>', 1)),
+}
+
+
+def load(xml, change=None):
+    """The compiled model of a Gymnasium XML file, optionally changed first."""
+    path = os.path.join(ASSETS, xml)
+    if change is None:
+        return mujoco.MjModel.from_xml_path(path)
+    with open(path) as f:
+        text = f.read()
+    changed = change(text)
+    if changed == text:
+        raise ValueError(f"{xml}: the variant's change did not apply")
+    return mujoco.MjModel.from_xml_string(changed)
+
+
+def convert(task, xml, frame_skip, out_dir=HERE, change=None):
+    m = load(xml, change)
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
     check_bodies(m)
@@ -329,9 +351,9 @@ def convert(task, xml, frame_skip):
         + "\n".join(geoms_toml)
         + ("\n" + "\n".join(sites_toml) if sites_toml else "")
     )
-    with open(os.path.join(HERE, f"{task}.urdf"), "w") as f:
+    with open(os.path.join(out_dir, f"{task}.urdf"), "w") as f:
         f.write(urdf)
-    with open(os.path.join(HERE, f"{task}.toml"), "w") as f:
+    with open(os.path.join(out_dir, f"{task}.toml"), "w") as f:
         f.write(toml)
 
 
@@ -339,6 +361,11 @@ def main():
     for task, (xml, frame_skip) in TASKS.items():
         convert(task, xml, frame_skip)
         print(f"wrote models/{task}.urdf and models/{task}.toml")
+    test_dir = os.path.join(os.path.dirname(HERE), "tests", "golden", "models")
+    os.makedirs(test_dir, exist_ok=True)
+    for task, (xml, frame_skip, change) in TEST_VARIANTS.items():
+        convert(task, xml, frame_skip, test_dir, change)
+        print(f"wrote tests/golden/models/{task}.urdf and .toml")
 
 
 if __name__ == "__main__":

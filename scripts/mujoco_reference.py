@@ -29,6 +29,8 @@ For each of the six tasks, writes `tests/golden/<task>.json` with
     the step at which the terminating task would have ended), and MuJoCo's own chaos floor on it:
     with qpos moved by 1e-15·N(0, 1), how many steps the per-step rewards stay within 1e-6, and
     the return then;
+  * for the converter's test-only model variants (`tests/golden/models/`, e.g. a Hopper with
+    friction loss on every joint): the model facts and the recorded states only;
   * `saturated`: from the seed-0 reset state, 10 000 control steps each of all-+1, all-−1 and
     alternating (+1, −1 every step) actions with termination off, and the lowest point any
     floor-colliding geom reached (m, measured after every control step at the final state); five
@@ -40,6 +42,7 @@ Versions are pinned in `scripts/requirements.txt`. Run from the repository root:
 
 import json
 import os
+import sys
 
 import gymnasium
 import mujoco
@@ -411,50 +414,69 @@ def saturated(task):
     return out
 
 
+def recorded_states(m, frame_skip, scale, gaussian):
+    """States of random-action rollouts that ignore termination (every EVERY-th control step of
+    STEPS, seeds SEEDS), each with MuJoCo's quantities there and the state one control step on."""
+    d = mujoco.MjData(m)
+    states = []
+    for seed in SEEDS:
+        rng = np.random.default_rng(seed)
+        act_rng = np.random.default_rng(seed + 1000)
+        reset(m, d, rng, scale, gaussian)
+        lo, hi = m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1]
+        for t in range(STEPS):
+            action = act_rng.uniform(lo, hi)
+            if t % EVERY == 0:
+                kin, qpos1, qvel1 = one_step_from(m, d.qpos.copy(), d.qvel.copy(), action, frame_skip)
+                states.append(
+                    {
+                        "seed": seed,
+                        "t": t,
+                        "qpos": r(d.qpos, 17),
+                        "qvel": r(d.qvel, 17),
+                        "action": r(action, 17),
+                        **kin,
+                        "next_qpos": r(qpos1, 17),
+                        "next_qvel": r(qvel1, 17),
+                    }
+                )
+            d.ctrl[:] = action
+            mujoco.mj_step(m, d, nstep=frame_skip)
+            if not np.all(np.isfinite(d.qpos)):
+                raise RuntimeError(f"{m}: MuJoCo diverged at seed {seed}, step {t}")
+    return states
+
+
+def write(name, out):
+    path = os.path.join(OUT, f"{name}.json")
+    with open(path, "w") as f:
+        json.dump(out, f, separators=(",", ":"))
+    print(f"wrote {path}: {len(out['states'])} states, {os.path.getsize(path) / 1e6:.2f} MB")
+
+
 def main():
     os.makedirs(OUT, exist_ok=True)
+    generator = f"scripts/mujoco_reference.py (mujoco {mujoco.__version__}, gymnasium {gymnasium.__version__})"
     for task, (xml, frame_skip, scale, gaussian) in TASKS.items():
         m = mujoco.MjModel.from_xml_path(os.path.join(ASSETS, xml))
-        d = mujoco.MjData(m)
-        states = []
-        for seed in SEEDS:
-            rng = np.random.default_rng(seed)
-            act_rng = np.random.default_rng(seed + 1000)
-            reset(m, d, rng, scale, gaussian)
-            lo, hi = m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1]
-            for t in range(STEPS):
-                action = act_rng.uniform(lo, hi)
-                if t % EVERY == 0:
-                    kin, qpos1, qvel1 = one_step_from(m, d.qpos.copy(), d.qvel.copy(), action, frame_skip)
-                    states.append(
-                        {
-                            "seed": seed,
-                            "t": t,
-                            "qpos": r(d.qpos, 17),
-                            "qvel": r(d.qvel, 17),
-                            "action": r(action, 17),
-                            **kin,
-                            "next_qpos": r(qpos1, 17),
-                            "next_qvel": r(qvel1, 17),
-                        }
-                    )
-                d.ctrl[:] = action
-                mujoco.mj_step(m, d, nstep=frame_skip)
-                if not np.all(np.isfinite(d.qpos)):
-                    raise RuntimeError(f"{task}: MuJoCo diverged at seed {seed}, step {t}")
-        out = {
-            "generator": f"scripts/mujoco_reference.py (mujoco {mujoco.__version__}, gymnasium {gymnasium.__version__})",
+        write(task, {
+            "generator": generator,
             "task": task,
             "model": model_facts(m, frame_skip),
-            "states": states,
+            "states": recorded_states(m, frame_skip, scale, gaussian),
             "env_steps": env_steps(task),
             "episodes": episodes(task),
             "saturated": saturated(task),
-        }
-        path = os.path.join(OUT, f"{task}.json")
-        with open(path, "w") as f:
-            json.dump(out, f, separators=(",", ":"))
-        print(f"wrote {path}: {len(states)} states, {os.path.getsize(path) / 1e6:.2f} MB")
+        })
+    # The test-only model variants of the converter (tests/golden/models/): states only.
+    sys.path.insert(0, os.path.join(ROOT, "models"))
+    import mjcf2urdf
+
+    for name, (xml, frame_skip, change) in mjcf2urdf.TEST_VARIANTS.items():
+        base = next(t for t, v in TASKS.items() if v[0] == xml)
+        _, _, scale, gaussian = TASKS[base]
+        m = mjcf2urdf.load(xml, change)
+        write(name, {"generator": generator, "task": name, "model": model_facts(m, frame_skip), "states": recorded_states(m, frame_skip, scale, gaussian)})
 
 
 if __name__ == "__main__":

@@ -164,6 +164,24 @@ pub fn golden(task: TaskId) -> Golden {
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
 
+/// The golden data of a test-only model variant: its model facts and recorded states.
+#[derive(Deserialize)]
+pub struct GoldenStates {
+    pub model: GoldenModel,
+    pub states: Vec<GoldenState>,
+}
+
+/// Loads `tests/golden/<name>.json` of a test-only model variant and its model from
+/// `tests/golden/models/<name>.urdf` and `.toml` (written by `models/mjcf2urdf.py`).
+pub fn golden_variant(name: &str) -> (GoldenStates, sim::model::Model) {
+    let dir = format!("{}/../tests/golden", env!("CARGO_MANIFEST_DIR"));
+    let path = format!("{dir}/{name}.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let golden = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let model = sim::model::Model::from_files(format!("{dir}/models/{name}.urdf").as_ref(), format!("{dir}/models/{name}.toml").as_ref()).unwrap();
+    (golden, model)
+}
+
 /// Flattens per-body arrays.
 pub fn flat<const N: usize>(v: &[[f64; N]]) -> Vec<f64> {
     v.iter().flatten().copied().collect()

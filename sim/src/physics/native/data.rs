@@ -74,9 +74,9 @@ pub(crate) struct SolverScratch {
     /// `J·x − aref` and `J·search` per row.
     pub jar: Vec<f64>,
     pub jp: Vec<f64>,
-    /// Whether each row is in a quadratic zone, at the current and the previous point.
-    pub zone: Vec<bool>,
-    pub previous_zone: Vec<bool>,
+    /// Each row's zone at the current and at the previous point.
+    pub zone: Vec<super::solver::Zone>,
+    pub previous_zone: Vec<super::solver::Zone>,
     /// `M (x − a₀)` at the current point.
     pub m_dx: Vec<f64>,
     /// Line-search breakpoints.

@@ -22,23 +22,35 @@ const GRADIENT_TOLERANCE: f64 = 1e-13;
 /// Newton iterations at most (MuJoCo's default cap; convergence takes 1–4 here).
 const MAX_ITERATIONS: usize = 100;
 
-/// The row's cost `s(y)`, its derivative `s'(y)`, and whether it is in a quadratic zone.
+/// Which piece of a row's cost `y` is in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Zone {
+    /// `½ D y²`.
+    Quadratic,
+    /// Zero (an inequality row not pressed).
+    Free,
+    /// Friction loss at its bound, `F |y| − ½ R F²`, on the positive or negative side.
+    Above,
+    Below,
+}
+
+/// The row's cost `s(y)`, its derivative `s'(y)`, and its zone.
 #[inline]
-fn row_cost(kind: RowKind, y: f64, d: f64, r: f64, bound: f64) -> (f64, f64, bool) {
+fn row_cost(kind: RowKind, y: f64, d: f64, r: f64, bound: f64) -> (f64, f64, Zone) {
     match kind {
         RowKind::FrictionLoss => {
             let edge = r * bound;
             if y.abs() < edge {
-                (0.5 * d * y * y, d * y, true)
+                (0.5 * d * y * y, d * y, Zone::Quadratic)
             } else {
-                (bound * y.abs() - 0.5 * r * bound * bound, bound * y.signum(), false)
+                (bound * y.abs() - 0.5 * r * bound * bound, bound * y.signum(), if y > 0.0 { Zone::Above } else { Zone::Below })
             }
         }
         _ => {
             if y < 0.0 {
-                (0.5 * d * y * y, d * y, true)
+                (0.5 * d * y * y, d * y, Zone::Quadratic)
             } else {
-                (0.0, 0.0, false)
+                (0.0, 0.0, Zone::Free)
             }
         }
     }
@@ -74,8 +86,9 @@ fn cost_at(m: &NativeModel, d: &NativeData, x: &[f64], dx: &mut [f64], m_dx: &mu
 /// search starts changes only how many iterations it takes.
 ///
 /// Each iteration keeps `M (x − a₀)` and `J x − aref` up to date by adding `α M p` and `α J p`,
-/// and stops when a step leaves every row in the zone it started in: the step then minimised
-/// the very quadratic that holds at its end point, so that point is the minimiser.
+/// and stops when a step leaves every row in the zone it started in (a friction-loss row at its
+/// bound on the same side): the step then minimised the very quadratic that holds at its end
+/// point, so that point is the minimiser.
 pub(crate) fn solve(m: &NativeModel, d: &mut NativeData) {
     let nv = m.nv;
     let n = d.rows.n;
@@ -103,7 +116,7 @@ pub(crate) fn solve(m: &NativeModel, d: &mut NativeData) {
     }
 
     let rows = &d.rows;
-    let zones = |jar: &[f64], zone: &mut Vec<bool>| {
+    let zones = |jar: &[f64], zone: &mut Vec<Zone>| {
         zone.clear();
         zone.extend((0..n).map(|r| row_cost(rows.kind[r], jar[r], rows.d[r], rows.r[r], rows.frictionloss[r]).2));
     };
@@ -123,7 +136,7 @@ pub(crate) fn solve(m: &NativeModel, d: &mut NativeData) {
             }
         }
         for r in 0..n {
-            let (_, slope, quadratic) = row_cost(rows.kind[r], s.jar[r], rows.d[r], rows.r[r], rows.frictionloss[r]);
+            let (_, slope, zone) = row_cost(rows.kind[r], s.jar[r], rows.d[r], rows.r[r], rows.frictionloss[r]);
             let cols = &rows.cols[rows.col_start[r]..rows.col_start[r + 1]];
             let row = &rows.jac[r * nv..(r + 1) * nv];
             if slope != 0.0 {
@@ -131,7 +144,7 @@ pub(crate) fn solve(m: &NativeModel, d: &mut NativeData) {
                     s.grad[i] += row[i] * slope;
                 }
             }
-            if quadratic {
+            if zone == Zone::Quadratic {
                 let dr = rows.d[r];
                 for (a, &i) in cols.iter().enumerate() {
                     let di = dr * row[i];
