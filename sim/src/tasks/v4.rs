@@ -189,7 +189,7 @@ impl Task for HumanoidV4 {
         let mut obs: Vec<f64> = q[skip..].iter().chain(v).copied().collect();
         obs.extend(world.cinert().iter().flatten());
         obs.extend(world.cvel().iter().flatten());
-        obs.extend_from_slice(&world.qfrc_actuator());
+        obs.extend_from_slice(world.qfrc_actuator());
         obs.extend(world.cfrc_ext().iter().flatten());
         obs
     }

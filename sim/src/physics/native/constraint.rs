@@ -20,6 +20,15 @@ use super::model::NativeModel;
 const MIN_IMP: f64 = 0.0001;
 const MAX_IMP: f64 = 0.9999;
 
+/// What a row is, before its Jacobian: its kind and object, distance, margin and friction bound.
+struct Row {
+    kind: RowKind,
+    id: usize,
+    pos: f64,
+    margin: f64,
+    frictionloss: f64,
+}
+
 impl Rows {
     fn clear(&mut self) {
         self.n = 0;
@@ -34,15 +43,15 @@ impl Rows {
     }
 
     /// Appends a row with a zero Jacobian and the columns `cols`; returns its index.
-    fn push(&mut self, nv: usize, kind: RowKind, id: usize, pos: f64, margin: f64, frictionloss: f64, cols: &[usize]) -> usize {
+    fn push(&mut self, nv: usize, row: Row, cols: &[usize]) -> usize {
         self.cols.extend_from_slice(cols);
         self.col_start.push(self.cols.len());
-        self.kind.push(kind);
-        self.id.push(id);
+        self.kind.push(row.kind);
+        self.id.push(row.id);
         self.jac.resize((self.n + 1) * nv, 0.0);
-        self.pos.push(pos);
-        self.margin.push(margin);
-        self.frictionloss.push(frictionloss);
+        self.pos.push(row.pos);
+        self.margin.push(row.margin);
+        self.frictionloss.push(row.frictionloss);
         self.n += 1;
         self.n - 1
     }
@@ -55,7 +64,7 @@ pub(crate) fn make_rows(m: &NativeModel, d: &mut NativeData) {
     d.rows.clear();
     for i in 0..nv {
         if m.dof_frictionloss[i] > 0.0 {
-            let r = d.rows.push(nv, RowKind::FrictionLoss, i, 0.0, 0.0, m.dof_frictionloss[i], &[i]);
+            let r = d.rows.push(nv, Row { kind: RowKind::FrictionLoss, id: i, pos: 0.0, margin: 0.0, frictionloss: m.dof_frictionloss[i] }, &[i]);
             d.rows.jac[r * nv + i] = 1.0;
         }
     }
@@ -67,7 +76,7 @@ pub(crate) fn make_rows(m: &NativeModel, d: &mut NativeData) {
         let [lo, hi] = m.jnt_range[j];
         for (dist, sign) in [(q - lo, 1.0), (hi - q, -1.0)] {
             if dist < m.jnt_margin[j] {
-                let r = d.rows.push(nv, RowKind::Limit, j, dist, m.jnt_margin[j], 0.0, &[m.jnt_dofadr[j]]);
+                let r = d.rows.push(nv, Row { kind: RowKind::Limit, id: j, pos: dist, margin: m.jnt_margin[j], frictionloss: 0.0 }, &[m.jnt_dofadr[j]]);
                 d.rows.jac[r * nv + m.jnt_dofadr[j]] = sign;
             }
         }
@@ -118,14 +127,14 @@ pub(crate) fn make_rows(m: &NativeModel, d: &mut NativeData) {
         let along = |axis: usize, i: usize| con.frame[3 * axis] * rel[i] + con.frame[3 * axis + 1] * rel[nv + i] + con.frame[3 * axis + 2] * rel[2 * nv + i];
         d.contacts[k].efc_address = Some(d.rows.n);
         if pair.condim == 1 {
-            let r = d.rows.push(nv, RowKind::ContactFrictionless, k, con.dist, pair.margin, 0.0, &cols);
+            let r = d.rows.push(nv, Row { kind: RowKind::ContactFrictionless, id: k, pos: con.dist, margin: pair.margin, frictionloss: 0.0 }, &cols);
             for &i in &cols {
                 d.rows.jac[r * nv + i] = along(0, i);
             }
         } else {
             for (t, mu) in [(1, pair.friction[0]), (2, pair.friction[1])] {
                 for sign in [1.0, -1.0] {
-                    let r = d.rows.push(nv, RowKind::ContactPyramidal, k, con.dist, pair.margin, 0.0, &cols);
+                    let r = d.rows.push(nv, Row { kind: RowKind::ContactPyramidal, id: k, pos: con.dist, margin: pair.margin, frictionloss: 0.0 }, &cols);
                     for &i in &cols {
                         d.rows.jac[r * nv + i] = along(0, i) + sign * mu * along(t, i);
                     }

@@ -113,7 +113,7 @@ impl NativeWorld {
 
     fn check(&self) -> Result<()> {
         for (what, v) in [("qpos", &self.d.qpos), ("qvel", &self.d.qvel), ("qacc", &self.d.qacc)] {
-            if let Some(i) = v.iter().position(|x| !(x.abs() <= MAX_VALUE)) {
+            if let Some(i) = v.iter().position(|x| x.is_nan() || x.abs() > MAX_VALUE) {
                 return Err(Error::Diverged(format!("{}: {what}[{i}] = {} after a step (beyond MuJoCo's bound 1e10)", self.m.name, v[i])));
             }
         }
