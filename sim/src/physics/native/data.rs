@@ -81,6 +81,13 @@ pub(crate) struct SolverScratch {
     pub m_dx: Vec<f64>,
     /// Line-search breakpoints.
     pub breaks: Vec<f64>,
+    /// The rows in a quadratic zone.
+    pub active: Vec<usize>,
+    /// `M⁻¹ Jᵣᵀ` per row (`n × nv`), and whether it is computed yet in this solve.
+    pub minv_jt: Vec<f64>,
+    pub minv_jt_ready: Vec<bool>,
+    /// The Woodbury step's right-hand side over the active rows.
+    pub woodbury: Vec<f64>,
     /// Iterations of the last solve.
     pub iterations: usize,
 }
@@ -230,6 +237,10 @@ impl NativeData {
                 previous_zone: Vec::with_capacity(rows),
                 m_dx: zeros(nv),
                 breaks: Vec::with_capacity(4 * rows + 4),
+                active: Vec::with_capacity(rows),
+                minv_jt: Vec::with_capacity(rows * nv),
+                minv_jt_ready: Vec::with_capacity(rows),
+                woodbury: Vec::with_capacity(nv),
                 iterations: 0,
             },
             rk: RungeKuttaScratch {

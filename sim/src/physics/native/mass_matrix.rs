@@ -29,11 +29,10 @@ pub(crate) fn composite_rigid_body(m: &NativeModel, d: &mut NativeData) {
     d.qm.fill(0.0);
     for i in 0..nv {
         let force = inertia_mul(&d.crb[m.dof_body[i]], &d.cdof[i]);
-        d.qm[i * nv + i] = dot6(&d.cdof[i], &force) + m.dof_armature[i];
-        let mut j = m.dof_parent[i];
-        while let Some(k) = j {
-            d.qm[i * nv + k] = dot6(&d.cdof[k], &force);
-            j = m.dof_parent[k];
+        let row = &mut d.qm[i * nv..(i + 1) * nv];
+        row[i] = dot6(&d.cdof[i], &force) + m.dof_armature[i];
+        for &k in m.ancestors(i) {
+            row[k] = dot6(&d.cdof[k], &force);
         }
     }
 }
@@ -43,17 +42,20 @@ pub(crate) fn composite_rigid_body(m: &NativeModel, d: &mut NativeData) {
 pub(crate) fn factor(m: &NativeModel, a: &mut [f64]) {
     let nv = m.nv;
     for k in (0..nv).rev() {
-        let dk = a[k * nv + k];
-        let mut i = m.dof_parent[k];
-        while let Some(ii) = i {
-            let scale = a[k * nv + ii] / dk;
-            let mut j = Some(ii);
-            while let Some(jj) = j {
-                a[ii * nv + jj] -= scale * a[k * nv + jj];
-                j = m.dof_parent[jj];
+        let (above, rest) = a.split_at_mut(k * nv);
+        let row_k = &mut rest[..nv];
+        let dk = row_k[k];
+        let ancestors = m.ancestors(k);
+        for (n, &i) in ancestors.iter().enumerate() {
+            let scale = row_k[i] / dk;
+            // Row i gets −scale × row k on i's ancestors and i itself: those are exactly the
+            // ancestors of k from i upwards.
+            let row_i = &mut above[i * nv..(i + 1) * nv];
+            row_i[i] -= scale * row_k[i];
+            for &j in &ancestors[n + 1..] {
+                row_i[j] -= scale * row_k[j];
             }
-            a[k * nv + ii] = scale;
-            i = m.dof_parent[ii];
+            row_k[i] = scale;
         }
     }
 }
@@ -63,10 +65,12 @@ pub(crate) fn solve(m: &NativeModel, ld: &[f64], x: &mut [f64]) {
     let nv = m.nv;
     // Lᵀ z = b, from the leaves up.
     for k in (0..nv).rev() {
-        let mut i = m.dof_parent[k];
-        while let Some(ii) = i {
-            x[ii] -= ld[k * nv + ii] * x[k];
-            i = m.dof_parent[ii];
+        let xk = x[k];
+        if xk != 0.0 {
+            let row = &ld[k * nv..(k + 1) * nv];
+            for &i in m.ancestors(k) {
+                x[i] -= row[i] * xk;
+            }
         }
     }
     for k in 0..nv {
@@ -74,11 +78,12 @@ pub(crate) fn solve(m: &NativeModel, ld: &[f64], x: &mut [f64]) {
     }
     // L x = z, from the root down.
     for k in 0..nv {
-        let mut i = m.dof_parent[k];
-        while let Some(ii) = i {
-            x[k] -= ld[k * nv + ii] * x[ii];
-            i = m.dof_parent[ii];
+        let row = &ld[k * nv..(k + 1) * nv];
+        let mut v = x[k];
+        for &i in m.ancestors(k) {
+            v -= row[i] * x[i];
         }
+        x[k] = v;
     }
 }
 
@@ -89,12 +94,14 @@ pub(crate) fn mul(m: &NativeModel, qm: &[f64], x: &[f64], y: &mut [f64]) {
         y[i] = qm[i * nv + i] * x[i];
     }
     for i in 0..nv {
-        let mut j = m.dof_parent[i];
-        while let Some(k) = j {
-            let a = qm[i * nv + k];
-            y[i] += a * x[k];
-            y[k] += a * x[i];
-            j = m.dof_parent[k];
+        let row = &qm[i * nv..(i + 1) * nv];
+        let xi = x[i];
+        let mut yi = 0.0;
+        for &k in m.ancestors(i) {
+            let a = row[k];
+            yi += a * x[k];
+            y[k] += a * xi;
         }
+        y[i] += yi;
     }
 }

@@ -93,6 +93,10 @@ pub(crate) struct NativeModel {
     pub dof_body: Vec<usize>,
     /// The previous dof in the kinematic tree (MuJoCo's `dof_parentid`).
     pub dof_parent: Vec<Option<usize>>,
+    /// Each dof's ancestor dofs, nearest first: dof `i`'s are
+    /// `dof_ancestors[dof_ancestor_start[i]..dof_ancestor_start[i + 1]]` (the sparsity of `M`'s rows).
+    pub dof_ancestors: Vec<usize>,
+    pub dof_ancestor_start: Vec<usize>,
     pub dof_armature: Vec<f64>,
     pub dof_damping: Vec<f64>,
     pub dof_frictionloss: Vec<f64>,
@@ -262,6 +266,16 @@ impl NativeModel {
             }
             body_last_dof[b] = above;
         }
+        let mut dof_ancestors = Vec::new();
+        let mut dof_ancestor_start = vec![0];
+        for i in 0..nv {
+            let mut j = dof_parent[i];
+            while let Some(k) = j {
+                dof_ancestors.push(k);
+                j = dof_parent[k];
+            }
+            dof_ancestor_start.push(dof_ancestors.len());
+        }
         let mut body_weld = vec![0; nbody];
         for b in 1..nbody {
             body_weld[b] = if body_jnt_count[b] > 0 { b } else { body_weld[body_parent[b]] };
@@ -386,6 +400,8 @@ impl NativeModel {
             jnt_stiffness,
             dof_body,
             dof_parent,
+            dof_ancestors,
+            dof_ancestor_start,
             dof_armature,
             dof_damping,
             dof_frictionloss,
@@ -414,6 +430,12 @@ impl NativeModel {
         };
         super::invweight::set_invweight0(&mut model);
         Ok(model)
+    }
+
+    /// Dof `i`'s ancestor dofs, nearest first.
+    #[inline]
+    pub(crate) fn ancestors(&self, i: usize) -> &[usize] {
+        &self.dof_ancestors[self.dof_ancestor_start[i]..self.dof_ancestor_start[i + 1]]
     }
 
     /// The most contacts a pair's collider returns.

@@ -101,6 +101,9 @@ pub(crate) fn solve(m: &NativeModel, d: &mut NativeData) {
     }
     let mut x = std::mem::take(&mut d.qacc);
     let mut s = std::mem::take(&mut d.solver);
+    s.minv_jt_ready.clear();
+    s.minv_jt_ready.resize(n, false);
+    s.minv_jt.resize(n * nv, 0.0);
     let mut tmp = std::mem::take(&mut d.tmp);
     // Warm start: the cheaper of the last step's acceleration and the unconstrained one.
     let cost_warm = cost_at(m, d, &d.qacc_warmstart, &mut tmp, &mut s.m_dx, &mut s.jar);
@@ -124,44 +127,29 @@ pub(crate) fn solve(m: &NativeModel, d: &mut NativeData) {
     let scale = 1.0 / (m.mean_inertia * nv.max(1) as f64);
     while s.iterations < MAX_ITERATIONS {
         s.iterations += 1;
-        // Gradient M (x − a₀) + Jᵀ s'(y) and Hessian M + Σ_quadratic D Jᵀ J.
+        // Gradient M (x − a₀) + Jᵀ s'(y).
         s.grad.copy_from_slice(&s.m_dx);
-        s.hessian.fill(0.0);
-        for i in 0..nv {
-            s.hessian[i * nv + i] = d.qm[i * nv + i];
-            let mut j = m.dof_parent[i];
-            while let Some(k) = j {
-                s.hessian[i * nv + k] = d.qm[i * nv + k];
-                j = m.dof_parent[k];
-            }
-        }
+        s.active.clear();
         for r in 0..n {
             let (_, slope, zone) = row_cost(rows.kind[r], s.jar[r], rows.d[r], rows.r[r], rows.frictionloss[r]);
-            let cols = &rows.cols[rows.col_start[r]..rows.col_start[r + 1]];
-            let row = &rows.jac[r * nv..(r + 1) * nv];
             if slope != 0.0 {
-                for &i in cols {
-                    s.grad[i] += row[i] * slope;
+                for &i in &rows.cols[rows.col_start[r]..rows.col_start[r + 1]] {
+                    s.grad[i] += rows.jac[r * nv + i] * slope;
                 }
             }
             if zone == Zone::Quadratic {
-                let dr = rows.d[r];
-                for (a, &i) in cols.iter().enumerate() {
-                    let di = dr * row[i];
-                    for &k in &cols[..=a] {
-                        s.hessian[i * nv + k] += di * row[k];
-                    }
-                }
+                s.active.push(r);
             }
         }
         let gnorm = s.grad.iter().map(|g| g * g).sum::<f64>().sqrt();
-        if gnorm * scale < GRADIENT_TOLERANCE || !cholesky(&mut s.hessian, nv) {
+        if gnorm * scale < GRADIENT_TOLERANCE {
             break;
         }
-        for i in 0..nv {
-            s.search[i] = -s.grad[i];
+        // The Newton direction p = −H⁻¹ g, H = M + Σ_quadratic D Jᵀ J.
+        let solved = if s.active.len() < nv { newton_step_few_rows(m, d, &mut s) } else { newton_step_dense(m, d, &mut s) };
+        if !solved {
+            break; // cannot happen for a positive definite M; keep the current point
         }
-        cholesky_solve(&s.hessian, nv, &mut s.search);
         mass_matrix::mul(m, &d.qm, &s.search, &mut s.m_search);
         s.jp.clear();
         for r in 0..n {
@@ -202,6 +190,91 @@ pub(crate) fn solve(m: &NativeModel, d: &mut NativeData) {
     d.qacc = x;
     d.solver = s;
     d.tmp = tmp;
+}
+
+/// `s.search = −H⁻¹ g` from the dense `H = M + Σ_active Dᵣ Jᵣᵀ Jᵣ` and its Cholesky factor (when
+/// at least `nv` rows are active).
+fn newton_step_dense(m: &NativeModel, d: &NativeData, s: &mut SolverScratch) -> bool {
+    let nv = m.nv;
+    let rows = &d.rows;
+    s.hessian.fill(0.0);
+    for i in 0..nv {
+        s.hessian[i * nv + i] = d.qm[i * nv + i];
+        for &k in m.ancestors(i) {
+            s.hessian[i * nv + k] = d.qm[i * nv + k];
+        }
+    }
+    for &r in &s.active {
+        let cols = &rows.cols[rows.col_start[r]..rows.col_start[r + 1]];
+        let row = &rows.jac[r * nv..(r + 1) * nv];
+        let dr = rows.d[r];
+        for (a, &i) in cols.iter().enumerate() {
+            let di = dr * row[i];
+            for &k in &cols[..=a] {
+                s.hessian[i * nv + k] += di * row[k];
+            }
+        }
+    }
+    if !cholesky(&mut s.hessian, nv) {
+        return false;
+    }
+    for i in 0..nv {
+        s.search[i] = -s.grad[i];
+    }
+    cholesky_solve(&s.hessian, nv, &mut s.search);
+    true
+}
+
+/// `s.search = −H⁻¹ g` by the Woodbury identity, for fewer active rows `k` than dofs:
+/// `H⁻¹ = M⁻¹ − Y (R + J Y)⁻¹ Yᵀ` with `Y = M⁻¹ Jᵀ` over the active rows, so the step costs tree
+/// solves with `M`'s factor and a `k × k` Cholesky instead of an `nv × nv` one. Each row's column of
+/// `Y` is computed once per solve, when the row first becomes active.
+fn newton_step_few_rows(m: &NativeModel, d: &NativeData, s: &mut SolverScratch) -> bool {
+    let nv = m.nv;
+    let rows = &d.rows;
+    let k = s.active.len();
+    for &r in &s.active {
+        if !s.minv_jt_ready[r] {
+            let y = &mut s.minv_jt[r * nv..(r + 1) * nv];
+            y.copy_from_slice(&rows.jac[r * nv..(r + 1) * nv]);
+            mass_matrix::solve(m, &d.qld, y);
+            s.minv_jt_ready[r] = true;
+        }
+    }
+    // S = R + J Y over the active rows (lower triangle), factorised in the Hessian's buffer.
+    for a in 0..k {
+        let ra = s.active[a];
+        for b in 0..=a {
+            let rb = s.active[b];
+            let y = &s.minv_jt[rb * nv..(rb + 1) * nv];
+            let mut v = row_dot(rows, nv, ra, y);
+            if a == b {
+                v += rows.r[ra];
+            }
+            s.hessian[a * k + b] = v;
+        }
+    }
+    if !cholesky(&mut s.hessian[..k * k], k) {
+        return false;
+    }
+    // u = M⁻¹ g; z = S⁻¹ J u; p = −(u − Y z).
+    s.search.copy_from_slice(&s.grad);
+    mass_matrix::solve(m, &d.qld, &mut s.search);
+    s.woodbury.clear();
+    for &r in &s.active {
+        s.woodbury.push(row_dot(rows, nv, r, &s.search));
+    }
+    cholesky_solve(&s.hessian[..k * k], k, &mut s.woodbury);
+    for (a, &r) in s.active.iter().enumerate() {
+        let z = s.woodbury[a];
+        for (p, y) in s.search.iter_mut().zip(&s.minv_jt[r * nv..(r + 1) * nv]) {
+            *p -= y * z;
+        }
+    }
+    for p in s.search.iter_mut() {
+        *p = -*p;
+    }
+    true
 }
 
 /// The exact minimiser along `s.search` of the piecewise-quadratic cost: the root of its
