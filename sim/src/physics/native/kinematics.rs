@@ -27,16 +27,15 @@ pub(crate) fn kinematics(m: &NativeModel, d: &mut NativeData) {
                 d.xaxis[j] = [0.0, 0.0, 1.0];
                 continue;
             }
-            let rot = quat_to_mat(quat);
-            d.xaxis[j] = mat_vec(&rot, m.jnt_axis[j]);
-            d.xanchor[j] = add(mat_vec(&rot, m.jnt_pos[j]), pos);
+            d.xaxis[j] = quat_rotate(quat, m.jnt_axis[j]);
+            d.xanchor[j] = add(quat_rotate(quat, m.jnt_pos[j]), pos);
             let q = d.qpos[a] - m.qpos0[a];
             match m.jnt_type[j] {
                 JointType::Slide => pos = add_scaled(pos, d.xaxis[j], q),
                 JointType::Hinge => {
                     quat = quat_mul(quat, quat_axis_angle(m.jnt_axis[j], q));
                     // Keep the anchor in place: the body turns about it, not about its origin.
-                    pos = sub(d.xanchor[j], mat_vec(&quat_to_mat(quat), m.jnt_pos[j]));
+                    pos = sub(d.xanchor[j], quat_rotate(quat, m.jnt_pos[j]));
                 }
                 JointType::Free | JointType::Ball => unreachable!("rejected by NativeModel::new"),
             }

@@ -130,6 +130,14 @@ pub(crate) fn quat_axis_angle(axis: V3, angle: f64) -> Quat {
     [c, axis[0] * s, axis[1] * s, axis[2] * s]
 }
 
+/// `q v q*` for a unit quaternion: `v` turned by `q` (cheaper than building the matrix).
+#[inline]
+pub(crate) fn quat_rotate(q: Quat, v: V3) -> V3 {
+    let u = [q[1], q[2], q[3]];
+    let t = scale(cross(u, v), 2.0);
+    add(add(v, scale(t, q[0])), cross(u, t))
+}
+
 /// The rotation matrix of a unit quaternion.
 pub(crate) fn quat_to_mat(q: Quat) -> M3 {
     let [w, x, y, z] = q;
@@ -218,6 +226,7 @@ mod tests {
         let v = [0.3, -1.2, 0.5];
         let back = mat_t_vec(&quat_to_mat(a), mat_vec(&quat_to_mat(a), v));
         assert!(norm(sub(back, v)) < 1e-15);
+        assert!(norm(sub(quat_rotate(a, v), mat_vec(&quat_to_mat(a), v))) < 1e-15);
     }
 
     #[test]
