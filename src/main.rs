@@ -2,8 +2,10 @@
 //! Rapier reimplementation of the Gymnasium MuJoCo tasks. This file parses and dispatches only.
 
 mod checkpoint;
+mod cli;
 mod commands;
 mod progress;
+mod progress_file;
 mod run_config;
 mod run_dir;
 mod stats;
@@ -33,10 +35,9 @@ enum Command {
     /// The simulator over JSON Lines: one answer `{"qpos", "qvel"}` per request line
     /// `{"qpos"?, "qvel"?, "action"?}` on standard input.
     Sim {
-        /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum (or a Gymnasium id; `Hopper-v4` etc. give v4's semantics).
-        #[arg(long)]
-        env: String,
-        /// Physics backend: native (MuJoCo's formulation) or rapier.
+        #[arg(long, help = cli::task_help!(), value_parser = cli::TaskSpecParser)]
+        env: sim::TaskSpec,
+        /// Physics backend.
         #[arg(long, default_value = "native")]
         physics: sim::Physics,
     },
@@ -53,7 +54,7 @@ fn main() {
         Command::Eval(a) => commands::eval::run(a),
         Command::Plot(a) => commands::plot::run(a),
         Command::Sweep(a) => commands::sweep::run(a),
-        Command::Sim { env, physics } => commands::sim::run(&env, physics),
+        Command::Sim { env, physics } => commands::sim::run(env, physics),
     };
     if let Err(e) = result {
         eprintln!("d2pc: {}", message(&e));

@@ -23,6 +23,27 @@ pub struct Backend(pub sim::Physics);
 
 impl learn::settings::Described for Backend {}
 
+/// The task of a run, as a setting: written as the name that parses back to it (`hopper`, or
+/// `Hopper-v4` for v4's semantics); read from any form [`TaskSpec::parse`] takes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct Task(pub TaskSpec);
+
+impl TryFrom<String> for Task {
+    type Error = sim::Error;
+    fn try_from(name: String) -> sim::Result<Self> {
+        TaskSpec::parse(&name).map(Task)
+    }
+}
+
+impl From<Task> for String {
+    fn from(task: Task) -> String {
+        task.0.name()
+    }
+}
+
+impl learn::settings::Described for Task {}
+
 /// Run folders from before the native backend carry no `physics`: they were trained on Rapier.
 fn backend_of_old_runs() -> Backend {
     Backend(sim::Physics::Rapier)
@@ -33,8 +54,8 @@ learn::described! {
     #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
     #[serde(deny_unknown_fields)]
     pub struct RunConfig {
-        /// Task short name.
-        pub env: String,
+        /// Task: its short name (v5), or a Gymnasium id (`Hopper-v4` for v4's semantics).
+        pub env: Task,
         /// Physics backend: native (MuJoCo's formulation, the default) or rapier (a config.toml without this key is a run from before the native backend, trained on rapier).
         #[serde(default = "backend_of_old_runs")]
         pub physics: Backend,
@@ -67,12 +88,9 @@ learn::described! {
 
 impl RunConfig {
     /// The paper's protocol (`docs/ALGORITHMS.md#protocol`) for `algo` on `env`.
-    pub fn protocol(env: &str, algo: &str, seed: u64) -> Result<Self> {
-        let spec = TaskSpec::parse(env)?;
-        let task = spec.task;
-        let algo = AlgoId::parse(algo)?;
-        Ok(Self {
-            env: spec.name(),
+    pub fn protocol(env: TaskSpec, algo: AlgoId, seed: u64) -> Self {
+        Self {
+            env: Task(env),
             physics: Backend(sim::Physics::default()),
             seed,
             steps: 1_000_000,
@@ -84,8 +102,8 @@ impl RunConfig {
             max_minutes_between_checkpoints: ten_minutes(),
             buffer_capacity: learn::replay_buffer::DEFAULT_CAPACITY,
             buffer_checkpoint: true,
-            agent: AlgoConfig::for_task(algo, task.name()),
-        })
+            agent: AlgoConfig::for_task(algo, env.task.name()),
+        }
     }
 
     /// Every key with its meaning, in the order of the file (`agent.common.gamma`, …).
@@ -137,7 +155,6 @@ impl RunConfig {
     /// Checks every setting: ranges, finiteness, their relations, and the algorithm's own. The
     /// error names the key, its value and what is expected.
     pub fn validate(&self) -> Result<()> {
-        TaskSpec::parse(&self.env)?;
         at_least("steps", self.steps, 1)?;
         if self.warmup_steps >= self.steps {
             bail!(
@@ -210,10 +227,14 @@ fn set(doc: &mut toml::Value, path: &str, value: toml::Value) {
 mod tests {
     use super::*;
 
+    fn hopper() -> TaskSpec {
+        TaskSpec::parse("hopper").unwrap()
+    }
+
     #[test]
     fn every_key_has_a_meaning_and_set_accepts_each() {
         for algo in AlgoId::ALL {
-            let cfg = RunConfig::protocol("hopper", algo.name(), 0).unwrap();
+            let cfg = RunConfig::protocol(hopper(), algo, 0);
             cfg.validate().unwrap();
             let keys = cfg.keys();
             assert!(keys.iter().all(|(k, m)| !m.is_empty() && !k.is_empty()), "{algo:?}: {keys:?}");
@@ -223,14 +244,14 @@ mod tests {
                 assert!(listing.contains(&short), "{short} is not listed");
             }
         }
-        let sac = RunConfig::protocol("hopper", "sac", 0).unwrap();
+        let sac = RunConfig::protocol(hopper(), AlgoId::Sac, 0);
         let set = sac.with_settings(&["target_entropy=-1".to_string()]).unwrap();
         assert!(matches!(set.agent, AlgoConfig::Sac(ref c) if c.target_entropy == Some(-1.0)));
     }
 
     #[test]
     fn settings_out_of_range_are_named_with_what_is_expected() {
-        let cfg = RunConfig::protocol("hopper", "sac", 0).unwrap();
+        let cfg = RunConfig::protocol(hopper(), AlgoId::Sac, 0);
         for (setting, words) in [
             ("actor_lr=-1", "actor_lr = -1, expected a finite number > 0"),
             ("alpha_lr=inf", "alpha_lr = inf, expected a finite number > 0"),

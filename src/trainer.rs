@@ -5,13 +5,14 @@
 //! rebuilt from the replay buffer), and `progress.csv`, one whole row per evaluation.
 
 use crate::checkpoint::{self, Checkpoint};
+use crate::progress_file::{self, Fixed, Record, Row, PROGRESS};
 use crate::run_config::RunConfig;
 use crate::test_hooks;
 use anyhow::{ensure, Context, Result};
 use learn::algos::{load_agent_from, serialize_agent, Agent};
 use learn::replay_buffer::{Batch, ReplayBuffer};
 use learn::rng::{substream, SeededRng};
-use learn::tensor_io::{load_tensors_from, serialize_tensors, write_atomically};
+use learn::tensor_io::{load_tensors_from, serialize_tensors};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use sim::Env;
@@ -27,9 +28,21 @@ pub static STOP: AtomicBool = AtomicBool::new(false);
 const AGENT_STREAM: u64 = 1;
 const EVAL_SEED_STREAM: u64 = 2;
 
-/// The name of the progress file in a run folder.
-pub const PROGRESS: &str = "progress.csv";
-const PROGRESS_HEADER: &str = "step,wall_s,episodes,episode_return,eval_mean,eval_std,eval_sampled_mean,updates_per_s,metrics";
+/// `policy.json`: the agent's portable policy with what it acts in.
+#[derive(Serialize)]
+struct PolicyFile<'a> {
+    env: String,
+    gym_id: String,
+    physics: &'static str,
+    algo: &'static str,
+    step: u64,
+    #[serde(flatten)]
+    policy: learn::algos::PolicySpec,
+    weights: &'static str,
+    action_low: &'a [f64],
+    action_high: &'a [f64],
+    action_mapping: &'static str,
+}
 
 /// The counters and generator state a checkpoint carries besides the networks and the buffer.
 #[derive(Serialize, Deserialize)]
@@ -122,8 +135,8 @@ fn to_f32(v: &[f64]) -> Vec<f32> {
 impl Trainer {
     /// A fresh run in `dir` (which must not hold a run).
     pub fn new(cfg: RunConfig, dir: &Path) -> Result<Self> {
-        let env = sim::make_on(&cfg.env, cfg.physics.0)?;
-        let eval_env = sim::make_on(&cfg.env, cfg.physics.0)?;
+        let env = sim::make_on(&cfg.env.0.name(), cfg.physics.0)?;
+        let eval_env = sim::make_on(&cfg.env.0.name(), cfg.physics.0)?;
         let (od, ad) = (env.observation_dim(), env.action_dim());
         let mut rng = substream(cfg.seed, AGENT_STREAM);
         let agent = cfg.agent.build(od, ad, &mut rng)?;
@@ -157,7 +170,7 @@ impl Trainer {
         let cfg = crate::run_dir::config(dir)?;
         let Some(ck) = Checkpoint::current(dir)? else {
             eprintln!("note: {} has no checkpoint yet; the run starts again from step 0", dir.display());
-            truncate_progress(&dir.join(PROGRESS), 0)?;
+            progress_file::truncate(&dir.join(PROGRESS), cfg.agent.algo(), 0)?;
             return Self::new(cfg, dir);
         };
         let (mut t, state) = Self::restore_agent(cfg, dir, &ck)?;
@@ -180,7 +193,7 @@ impl Trainer {
             Some(_) => eprintln!("note: without a saved replay buffer the episode in progress at the interruption cannot be rebuilt; a new one starts"),
             None => {}
         }
-        truncate_progress(&dir.join(PROGRESS), t.step)?;
+        progress_file::truncate(&dir.join(PROGRESS), t.cfg.agent.algo(), t.step)?;
         Ok(t)
     }
 
@@ -321,55 +334,25 @@ impl Trainer {
     }
 
     /// The portable evaluation policy: the bytes of `policy.safetensors` (the acting networks,
-    /// PyTorch-style names; `path` names it in errors) and of `policy.json` (architecture and
-    /// action mapping), readable with numpy alone (`scripts/eval_in_mujoco.py`).
+    /// PyTorch-style names; `path` names it in errors) and of `policy.json` (the agent's
+    /// description of its policy, the task and the action mapping), readable with numpy alone
+    /// (`scripts/eval_in_mujoco.py`).
     fn policy(&self, path: &Path) -> Result<(Vec<u8>, Vec<u8>)> {
-        use learn::algos::AlgoId;
-        let algo = self.agent.algo();
-        let (kind, names): (&str, &[&str]) = match algo {
-            AlgoId::Sd2pc => ("argmax_bins", &["policy"]),
-            AlgoId::D3pc | AlgoId::Td3Dq => ("argmax_bins", &["qd"]),
-            AlgoId::Qpc => ("qpc_mixture", &["qd", "actor"]),
-            AlgoId::D3pcCa | AlgoId::Td3 | AlgoId::Ddpg => ("tanh_actor", &["actor"]),
-            AlgoId::Sac => ("sac_mean", &["actor"]),
+        let policy = self.agent.portable_policy();
+        let task = self.cfg.env.0;
+        let file = PolicyFile {
+            env: task.name(),
+            gym_id: task.gym_id(),
+            physics: self.cfg.physics.0.name(),
+            algo: self.agent.algo().name(),
+            step: self.step,
+            policy: policy.spec(),
+            weights: "policy.safetensors",
+            action_low: &self.low,
+            action_high: &self.high,
+            action_mapping: "env_action = low + (a + 1) / 2 * (high - low), a in [-1, 1]",
         };
-        let nets = self.agent.nets();
-        let mut tensors = Vec::new();
-        let mut spec = serde_json::Map::new();
-        for name in names {
-            let (_, net) = nets.iter().find(|(n, _)| n == name).expect("the algorithm has this network");
-            tensors.extend(net.net.tensors(name));
-            spec.insert(
-                name.to_string(),
-                serde_json::json!({ "sizes": net.net.sizes(), "hidden_activation": net.net.hidden_activation(), "output_activation": net.net.output_activation() }),
-            );
-        }
-        let weights = serialize_tensors(path, &tensors, None)?;
-        let beta = self.agent.scalars().get("beta").and_then(|b| b.get("beta")).and_then(|b| b.as_f64());
-        let n_bins = match &self.cfg.agent {
-            learn::algos::AlgoConfig::Sd2pc(c) => Some(c.n_bins),
-            learn::algos::AlgoConfig::D3pc(c) => Some(c.n_bins),
-            learn::algos::AlgoConfig::Qpc(c) => Some(c.n_bins),
-            learn::algos::AlgoConfig::Td3Dq(c) => Some(c.n_bins),
-            _ => None,
-        };
-        let task = sim::TaskSpec::parse(&self.cfg.env)?;
-        let policy = serde_json::json!({
-            "env": task.name(),
-            "gym_id": task.gym_id(),
-            "physics": self.cfg.physics.0.name(),
-            "algo": algo.name(),
-            "step": self.step,
-            "kind": kind,
-            "networks": spec,
-            "weights": "policy.safetensors",
-            "n_bins": n_bins,
-            "beta": beta,
-            "action_low": self.low,
-            "action_high": self.high,
-            "action_mapping": "env_action = low + (a + 1) / 2 * (high - low), a in [-1, 1]",
-        });
-        Ok((weights, serde_json::to_string_pretty(&policy)?.into_bytes()))
+        Ok((policy.weights(path)?, serde_json::to_string_pretty(&file)?.into_bytes()))
     }
 
     /// Runs to `cfg.steps` (or until Ctrl-C), writing `progress.csv` and checkpoints: regular
@@ -378,8 +361,9 @@ impl Trainer {
     pub fn run(&mut self, report: &mut dyn Report) -> Result<Outcome> {
         let progress_path = self.dir.join(PROGRESS);
         let mut progress = std::fs::OpenOptions::new().create(true).append(true).open(&progress_path).with_context(|| format!("cannot open {}", progress_path.display()))?;
+        let algo = self.agent.algo();
         if progress.metadata()?.len() == 0 {
-            progress.write_all(format!("{PROGRESS_HEADER}\n").as_bytes())?;
+            progress.write_all(&progress_file::header_line(algo)?)?;
         }
         let start = Instant::now();
         let mut batch = Batch::default();
@@ -427,18 +411,25 @@ impl Trainer {
                 let t0 = Instant::now();
                 let returns = self.evaluate(self.cfg.eval_episodes, false)?;
                 let (mean, std) = crate::stats::mean_and_std(&returns);
-                // SD2PC's argmax policy has no zero-action bin with an even N; its sampled policy
-                // is logged beside it (`docs/ALGORITHMS.md#d7`).
-                let sampled = if self.agent.algo() == learn::algos::AlgoId::Sd2pc {
+                let sampled = if algo.sampled_evaluation() {
                     let r = self.evaluate(self.cfg.eval_episodes, true)?;
-                    format!("{:.3}", crate::stats::mean_and_std(&r).0)
+                    Some(Fixed(crate::stats::mean_and_std(&r).0))
                 } else {
-                    String::new()
+                    None
                 };
                 let ups = if update_time > 0.0 { updates as f64 / update_time } else { 0.0 };
-                let metrics: Vec<String> = last_metrics.iter().map(|(k, v)| format!("{k}={v:.6}")).collect();
-                let row = format!("{},{wall:.1},{},{:.3},{mean:.3},{std:.3},{sampled},{ups:.1},{}\n", self.step, self.episodes, self.last_return, metrics.join(";"));
-                append_row(&mut progress, &row, self.step).with_context(|| format!("cannot write {}", progress_path.display()))?;
+                let row = Row {
+                    step: self.step,
+                    wall_s: Fixed(wall),
+                    episodes: self.episodes,
+                    episode_return: Fixed(self.last_return),
+                    eval_mean: Fixed(mean),
+                    eval_std: Fixed(std),
+                    eval_sampled_mean: sampled,
+                    updates_per_s: Fixed(ups),
+                };
+                let line = Record::new(algo, row, &last_metrics)?.to_line()?;
+                append_row(&mut progress, &line, self.step).with_context(|| format!("cannot write {}", progress_path.display()))?;
                 let e = Evaluation { step: self.step, episode_return: self.last_return, mean, std, secs: t0.elapsed().as_secs_f64() };
                 report.evaluation(&e);
                 last_eval = Some(e);
@@ -469,42 +460,11 @@ impl Trainer {
 
 /// Appends one whole row to progress.csv in a single write, flushed: a kill leaves the file
 /// ending in a complete row (or, on a failing disk, a partial last one that resuming drops).
-fn append_row(progress: &mut std::fs::File, row: &str, step: u64) -> std::io::Result<()> {
+fn append_row(progress: &mut std::fs::File, row: &[u8], step: u64) -> std::io::Result<()> {
     if test_hooks::armed("progress.csv:cut", step) {
-        progress.write_all(&row.as_bytes()[..1])?;
+        progress.write_all(&row[..1])?;
         std::process::abort();
     }
-    progress.write_all(row.as_bytes())?;
+    progress.write_all(row)?;
     progress.flush()
-}
-
-/// Keeps the header and the rows of `progress.csv` up to the checkpoint at `step` (a killed run may
-/// have evaluated past its last checkpoint; the resumed run writes those rows again), and drops a
-/// partial last row that a kill in the middle of a write may leave. A malformed row before the
-/// end is an error naming its line: nothing is silently dropped from the middle of the file.
-fn truncate_progress(path: &Path, step: u64) -> Result<()> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
-        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
-    };
-    let columns = PROGRESS_HEADER.split(',').count();
-    let mut kept = format!("{PROGRESS_HEADER}\n");
-    let mut lines = text.split_inclusive('\n').enumerate().peekable();
-    if let Some((_, header)) = lines.next() {
-        ensure!(header.trim_end() == PROGRESS_HEADER, "{}: the header is `{}`, expected `{PROGRESS_HEADER}`", path.display(), header.trim_end());
-    }
-    while let Some((i, line)) = lines.next() {
-        let last = lines.peek().is_none();
-        let row = line.strip_suffix('\n');
-        let row_step = row.filter(|r| r.split(',').count() == columns).and_then(|r| r.split(',').next()?.parse::<u64>().ok());
-        match row_step {
-            Some(s) if s <= step => kept.push_str(line),
-            Some(_) => {}
-            None if last => {} // cut by a kill while it was written
-            None => anyhow::bail!("{} line {}: `{}` is not a complete row of {columns} columns", path.display(), i + 1, line.trim_end()),
-        }
-    }
-    write_atomically(path, kept.as_bytes())?;
-    Ok(())
 }

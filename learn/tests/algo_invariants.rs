@@ -136,3 +136,25 @@ fn paper_learning_rates_per_task() {
         }
     }
 }
+
+#[test]
+fn every_metric_an_update_reports_is_a_column_of_the_registry_in_its_order() {
+    for algo in AlgoId::ALL {
+        let mut cfg = AlgoConfig::for_task(algo, "hopper");
+        let lr = cfg.common().critic_lr;
+        *cfg.common_mut() = CommonConfig { critic_lr: lr, ..small() };
+        let mut r = seeded(3);
+        let mut agent = cfg.build(6, 2, &mut r).unwrap();
+        let b = batch(6, 2, 4);
+        let columns = algo.metrics();
+        let mut seen = std::collections::BTreeSet::new();
+        // Four updates: the delayed actors (every second update) report their loss in two.
+        for _ in 0..4 {
+            let metrics = agent.update(&b, &mut r).unwrap();
+            let positions: Vec<usize> = metrics.iter().map(|(name, _)| columns.iter().position(|c| c == name).unwrap_or_else(|| panic!("{algo:?}: `{name}` is not in {columns:?}"))).collect();
+            assert!(positions.windows(2).all(|w| w[0] < w[1]), "{algo:?}: {metrics:?} is not in the order of {columns:?}");
+            seen.extend(metrics.iter().map(|(name, _)| *name));
+        }
+        assert_eq!(seen.len(), columns.len(), "{algo:?}: the registry names metrics the updates never report: {columns:?} vs {seen:?}");
+    }
+}

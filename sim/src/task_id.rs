@@ -4,6 +4,7 @@ use crate::error::{Error, Result};
 
 /// One of the six Gymnasium MuJoCo locomotion tasks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum), value(rename_all = "snake_case"))]
 pub enum TaskId {
     /// Hopper-v5.
     Hopper,

@@ -6,7 +6,7 @@ use learn::algos::{AlgoConfig, AlgoId};
 use learn::replay_buffer::{Batch, ReplayBuffer};
 use learn::rng::seeded;
 use rand::Rng;
-use sim::TaskId;
+use sim::{TaskId, TaskSpec};
 use std::time::Instant;
 
 /// The benchmarks.
@@ -15,12 +15,11 @@ pub enum BenchCommand {
     /// Gradient updates per second of an algorithm at a task's sizes (batch 256, 256-256
     /// networks, the paper's defaults), on a replay buffer of random transitions.
     Update {
-        /// Algorithm: sd2pc, d3pc, qpc, d3pc_ca, td3_dq, sac, td3, ddpg.
+        /// Algorithm.
         #[arg(long)]
-        algo: String,
-        /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum (or a Gymnasium id).
-        #[arg(long)]
-        env: String,
+        algo: AlgoId,
+        #[arg(long, help = crate::cli::task_help!(), value_parser = crate::cli::TaskSpecParser)]
+        env: TaskSpec,
         /// Threads for the matrix products.
         #[arg(long, default_value_t = 1)]
         threads: usize,
@@ -31,26 +30,24 @@ pub enum BenchCommand {
     /// Physics steps per second of a task's model on one core, contacts active: uniform random
     /// controls, reset to the reference state every 1000 control steps.
     Sim {
-        /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum (or a Gymnasium id).
-        #[arg(long)]
-        env: String,
+        #[arg(long, help = crate::cli::task_help!(), value_parser = crate::cli::TaskSpecParser)]
+        env: TaskSpec,
         /// Physics steps to time.
         #[arg(long, default_value_t = 20_000)]
         steps: usize,
-        /// Physics backend: native (MuJoCo's formulation) or rapier.
+        /// Physics backend.
         #[arg(long, default_value = "native")]
         physics: sim::Physics,
     },
     /// Environment steps per second of a task (uniform random actions, reset on termination or
     /// truncation), one core.
     Env {
-        /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum (or a Gymnasium id).
-        #[arg(long)]
-        env: String,
+        #[arg(long, help = crate::cli::task_help!(), value_parser = crate::cli::TaskSpecParser)]
+        env: TaskSpec,
         /// Environment steps to time.
         #[arg(long, default_value_t = 5_000)]
         steps: usize,
-        /// Physics backend: native (MuJoCo's formulation) or rapier.
+        /// Physics backend.
         #[arg(long, default_value = "native")]
         physics: sim::Physics,
     },
@@ -60,15 +57,13 @@ pub enum BenchCommand {
 #[allow(clippy::needless_pass_by_value)]
 pub fn run(cmd: BenchCommand) -> Result<()> {
     match cmd {
-        BenchCommand::Update { algo, env, threads, updates } => bench_update(&algo, &env, threads, updates),
-        BenchCommand::Sim { env, steps, physics } => bench_sim(&env, steps, physics),
-        BenchCommand::Env { env, steps, physics } => bench_env(&env, steps, physics),
+        BenchCommand::Update { algo, env, threads, updates } => bench_update(algo, env.task, threads, updates),
+        BenchCommand::Sim { env, steps, physics } => bench_sim(env.task, steps, physics),
+        BenchCommand::Env { env, steps, physics } => bench_env(env, steps, physics),
     }
 }
 
-fn bench_update(algo: &str, env: &str, threads: usize, updates: usize) -> Result<()> {
-    let algo = AlgoId::parse(algo)?;
-    let task = TaskId::parse(env)?;
+fn bench_update(algo: AlgoId, task: TaskId, threads: usize, updates: usize) -> Result<()> {
     if threads == 0 || updates == 0 {
         bail!("--threads and --updates must be positive (got {threads} and {updates})");
     }
@@ -100,8 +95,7 @@ fn bench_update(algo: &str, env: &str, threads: usize, updates: usize) -> Result
     Ok(())
 }
 
-fn bench_sim(env: &str, steps: usize, physics: sim::Physics) -> Result<()> {
-    let task = TaskId::parse(env)?;
+fn bench_sim(task: TaskId, steps: usize, physics: sim::Physics) -> Result<()> {
     if steps == 0 {
         bail!("--steps must be positive");
     }
@@ -129,12 +123,11 @@ fn bench_sim(env: &str, steps: usize, physics: sim::Physics) -> Result<()> {
     Ok(())
 }
 
-fn bench_env(env: &str, steps: usize, physics: sim::Physics) -> Result<()> {
-    let task = TaskId::parse(env)?;
+fn bench_env(spec: TaskSpec, steps: usize, physics: sim::Physics) -> Result<()> {
     if steps == 0 {
         bail!("--steps must be positive");
     }
-    let mut env = sim::make_on(task.name(), physics)?;
+    let mut env = sim::make_on(&spec.name(), physics)?;
     let (low, high) = (env.action_low(), env.action_high());
     let mut rng = seeded(0);
     env.reset(Some(0))?;
@@ -147,6 +140,6 @@ fn bench_env(env: &str, steps: usize, physics: sim::Physics) -> Result<()> {
         }
     }
     let rate = steps as f64 / start.elapsed().as_secs_f64();
-    println!("{}", serde_json::json!({ "task": task.name(), "physics": physics.name(), "env_steps_per_s": rate.round() }));
+    println!("{}", serde_json::json!({ "task": spec.name(), "physics": physics.name(), "env_steps_per_s": rate.round() }));
     Ok(())
 }

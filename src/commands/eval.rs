@@ -13,7 +13,7 @@ pub struct EvalArgs {
     /// Episodes to evaluate.
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true)]
     pub episodes: u64,
-    /// Physics backend to evaluate on: native or rapier [default: the run's].
+    /// Physics backend to evaluate on [default: the run's].
     #[arg(long)]
     pub physics: Option<sim::Physics>,
 }

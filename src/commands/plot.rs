@@ -1,11 +1,14 @@
 //! `d2pc plot`: evaluation return against steps, one line per algorithm (mean over seeds with a
-//! ±1 standard deviation band), one panel per task; written as SVG and PNG. Runs of different
+//! band of ± 1 sample standard deviation, the convention the table uses too, named in the figure),
+//! one panel per task, the legend beside the panels; written as SVG and PNG. Runs of different
 //! lengths (a killed or running run beside finished ones) are drawn over the steps they cover,
 //! with a warning for each run that is incomplete.
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
+use learn::algos::AlgoId;
 use clap::Args;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -31,7 +34,7 @@ pub struct PlotArgs {
 /// One run's evaluation curve.
 struct Curve {
     env: String,
-    algo: String,
+    algo: AlgoId,
     seed: u64,
     points: Vec<(u64, f64)>,
 }
@@ -39,36 +42,19 @@ struct Curve {
 /// Reads a run's curve; warns when the run is incomplete (killed, or still running).
 fn read_curve(dir: &Path) -> Result<Curve> {
     let cfg = crate::run_dir::config(dir)?;
-    let path = dir.join(crate::trainer::PROGRESS);
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
-        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
-    };
-    let mut points = Vec::new();
-    let mut lines = text.split_inclusive('\n').enumerate();
-    if let Some((_, header)) = lines.next() {
-        let header: Vec<&str> = header.trim_end().split(',').collect();
-        let col = |name: &str| header.iter().position(|h| *h == name).with_context(|| format!("{}: no `{name}` column", path.display()));
-        let (step, eval) = (col("step")?, col("eval_mean")?);
-        for (i, line) in lines {
-            let Some(row) = line.strip_suffix('\n') else {
-                eprintln!("warning: {}: the last line is incomplete (the run was stopped while writing it); it is left out", path.display());
-                break;
-            };
-            let c: Vec<&str> = row.split(',').collect();
-            let (Some(s), Some(e)) = (c.get(step).and_then(|v| v.parse().ok()), c.get(eval).and_then(|v| v.parse().ok())) else {
-                bail!("{} line {}: malformed row `{row}`", path.display(), i + 1);
-            };
-            points.push((s, e));
-        }
+    let algo = cfg.agent.algo();
+    let path = dir.join(crate::progress_file::PROGRESS);
+    let progress = crate::progress_file::read(&path, algo)?;
+    if progress.as_ref().is_some_and(|p| p.cut) {
+        eprintln!("warning: {}: the last line is incomplete (the run was stopped while writing it); it is left out", path.display());
     }
+    let points: Vec<(u64, f64)> = progress.map_or(Vec::new(), |p| p.records.iter().map(|r| (r.row.step, r.row.eval_mean.0)).collect());
     match points.last() {
         None => eprintln!("warning: {} has no evaluation yet (of {} steps); it is left out of the curves and the table", dir.display(), cfg.steps),
         Some(&(s, _)) if s < cfg.steps => eprintln!("warning: {} is incomplete: evaluated to step {s} of {}; its curve ends there", dir.display(), cfg.steps),
         Some(_) => {}
     }
-    Ok(Curve { env: cfg.env, algo: cfg.agent.algo().name().to_string(), seed: cfg.seed, points })
+    Ok(Curve { env: cfg.env.0.name(), algo, seed: cfg.seed, points })
 }
 
 fn collect_runs(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
@@ -90,18 +76,14 @@ fn collect_runs(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-/// Mean and standard deviation at each evaluated step, over the runs that reached it.
-fn aggregate(curves: &[&Curve]) -> Vec<(f64, f64, f64)> {
+/// Mean and sample standard deviation (none for a single run) at each evaluated step, over the
+/// runs that reached it.
+fn aggregate(curves: &[&Curve]) -> Vec<(f64, f64, Option<f64>)> {
     let mut at: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
     for (s, v) in curves.iter().flat_map(|c| &c.points) {
         at.entry(*s).or_default().push(*v);
     }
-    at.into_iter()
-        .map(|(s, values)| {
-            let (mean, sd) = crate::stats::mean_and_std(&values);
-            (s as f64, mean, sd)
-        })
-        .collect()
+    at.into_iter().map(|(s, values)| (s as f64, crate::stats::mean(&values), crate::stats::sample_std(&values))).collect()
 }
 
 /// Runs `d2pc plot`.
@@ -111,18 +93,17 @@ pub fn run(args: PlotArgs) -> Result<()> {
     if curves.is_empty() {
         bail!("none of the {} runs has an evaluation yet", runs.len());
     }
-    // task -> algo -> seeds
-    let mut groups: BTreeMap<&str, BTreeMap<&str, Vec<&Curve>>> = BTreeMap::new();
+    let mut groups = Groups::new();
     for c in &curves {
-        groups.entry(&c.env).or_default().entry(&c.algo).or_default().push(c);
+        groups.entry(&c.env).or_default().entry(c.algo.name()).or_default().push(c);
     }
     plotters::style::register_font("sans-serif", FontStyle::Normal, include_bytes!("../../assets/DejaVuSans.ttf"))
         .map_err(|_| anyhow::anyhow!("cannot load the embedded font"))?;
     let svg = args.output.with_extension("svg");
     let png = args.output.with_extension("png");
-    let (w, h) = (520 * groups.len().min(3) as u32, 380 * groups.len().div_ceil(3) as u32);
-    draw(SVGBackend::new(&svg, (w, h)).into_drawing_area(), &groups)?;
-    draw(BitMapBackend::new(&png, (w, h)).into_drawing_area(), &groups)?;
+    let size = figure_size(groups.len());
+    draw(SVGBackend::new(&svg, size).into_drawing_area(), &groups)?;
+    draw(BitMapBackend::new(&png, size).into_drawing_area(), &groups)?;
     eprintln!("wrote {} and {} ({} runs)", svg.display(), png.display(), curves.len());
     if args.table {
         print!("{}", table(&groups, args.threshold));
@@ -133,7 +114,7 @@ pub fn run(args: PlotArgs) -> Result<()> {
 /// The Markdown summary of `d2pc plot --table`: one row per task and algorithm, runs in the
 /// order of their run folders; "seeds" counts distinct seeds (a seed run twice counts once, with
 /// a warning); "final" is each run's last evaluation.
-fn table(groups: &BTreeMap<&str, BTreeMap<&str, Vec<&Curve>>>, threshold: Option<f64>) -> String {
+fn table(groups: &Groups, threshold: Option<f64>) -> String {
     let list = |v: Vec<String>| v.join(", ");
     let first_col = threshold.map(|t| format!(" first evaluation ≥ {t} (per seed) |")).unwrap_or_default();
     let mut out = format!("| task | algorithm | seeds |{first_col} final step (per seed) | final evaluation (mean ± sample std over seeds) | final, per seed | best, per seed |\n");
@@ -146,12 +127,8 @@ fn table(groups: &BTreeMap<&str, BTreeMap<&str, Vec<&Curve>>>, threshold: Option
             }
             let last: Vec<(u64, f64)> = curves.iter().filter_map(|c| c.points.last().copied()).collect();
             let finals: Vec<f64> = last.iter().map(|p| p.1).collect();
-            let mean = finals.iter().sum::<f64>() / finals.len().max(1) as f64;
-            // The sample standard deviation (n − 1): a spread over a handful of seeds.
-            let sd = match finals.len() {
-                0 | 1 => "–".to_string(),
-                n => format!("{:.1}", (finals.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()),
-            };
+            let mean = crate::stats::mean(&finals);
+            let sd = crate::stats::sample_std(&finals).map_or("–".to_string(), |sd| format!("{sd:.1}"));
             let first = threshold.map(|t| {
                 let steps = curves.iter().map(|c| c.points.iter().find(|p| p.1 >= t).map_or("–".to_string(), |p| p.0.to_string()));
                 format!(" {} |", list(steps.collect()))
@@ -170,48 +147,116 @@ fn table(groups: &BTreeMap<&str, BTreeMap<&str, Vec<&Curve>>>, threshold: Option
     out
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, groups: &BTreeMap<&str, BTreeMap<&str, Vec<&Curve>>>) -> Result<()>
+/// Runs by task, then by algorithm name.
+type Groups<'a> = BTreeMap<&'a str, BTreeMap<&'static str, Vec<&'a Curve>>>;
+
+/// One panel's size in pixels; the panels sit three to a row.
+const PANEL: (u32, u32) = (720, 500);
+/// The width of the legend beside the panels, and the height of the note under them.
+const LEGEND_WIDTH: u32 = 320;
+const NOTE_HEIGHT: u32 = 48;
+/// Text sizes in pixels: panel titles, axis descriptions, tick labels, the legend and the note.
+const TITLE_SIZE: u32 = 30;
+const AXIS_SIZE: u32 = 24;
+const TICK_SIZE: u32 = 20;
+const LEGEND_SIZE: u32 = 24;
+const NOTE_SIZE: u32 = 20;
+/// How the curves summarise the seeds: written under the panels.
+const CONVENTION: &str = "Line: mean over seeds. Band: mean ± 1 sample standard deviation (n − 1) over seeds, none where a step has one seed.";
+/// A colour per algorithm, in the registry's order (Tableau 10: distinct on white, none pale).
+const COLOURS: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+/// The figure's size for `tasks` panels: the panels, the legend beside them and the note below.
+fn figure_size(tasks: usize) -> (u32, u32) {
+    let (cols, rows) = (tasks.min(3) as u32, tasks.div_ceil(3) as u32);
+    (cols * PANEL.0 + LEGEND_WIDTH, rows * PANEL.1 + NOTE_HEIGHT)
+}
+
+/// The same colour for an algorithm in every panel and every figure.
+fn colour(algo: AlgoId) -> RGBColor {
+    COLOURS[AlgoId::ALL.iter().position(|a| *a == algo).unwrap_or(0) % COLOURS.len()]
+}
+
+fn draw_error<E: std::fmt::Display>(e: E) -> anyhow::Error {
+    anyhow::anyhow!("cannot draw the figure: {e}")
+}
+
+/// Draws the panels (one per task, the data only), the legend beside them and the note on the
+/// seeds' summary below them.
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, groups: &Groups) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let cols = groups.len().min(3);
-    let panels = root.split_evenly((groups.len().div_ceil(3), cols));
+    root.fill(&WHITE).map_err(draw_error)?;
+    let (width, height) = root.dim_in_pixel();
+    let (upper, note) = root.split_vertically(height - NOTE_HEIGHT);
+    let (plots, legend) = upper.split_horizontally(width - LEGEND_WIDTH);
+    let panels = plots.split_evenly((groups.len().div_ceil(3), groups.len().min(3)));
+    let font = |size: u32| ("sans-serif", size).into_font();
+    let left_centred = |size: u32| font(size).into_text_style(&root).pos(Pos::new(HPos::Left, VPos::Center));
     for (panel, (task, algos)) in panels.iter().zip(groups) {
-        let series: Vec<(&str, Vec<(f64, f64, f64)>)> = algos.iter().map(|(a, c)| (*a, aggregate(c))).collect();
-        let xmax = series.iter().flat_map(|(_, s)| s.iter().map(|p| p.0)).fold(1.0, f64::max);
-        let (ymin, ymax) = series.iter().flat_map(|(_, s)| s.iter().flat_map(|p| [p.1 - p.2, p.1 + p.2])).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
-        let (ymin, ymax) = if ymin.is_finite() && ymax > ymin { (ymin, ymax) } else { (0.0, 1.0) };
+        let series: Vec<(AlgoId, Vec<(f64, f64, Option<f64>)>)> = algos.values().map(|c| (c[0].algo, aggregate(c))).collect();
+        let points = || series.iter().flat_map(|(_, s)| s.iter());
+        let xmax = points().map(|p| p.0).fold(1.0, f64::max);
+        let (ymin, ymax) = points().flat_map(|p| [p.1 - p.2.unwrap_or(0.0), p.1 + p.2.unwrap_or(0.0)]).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        let (ymin, ymax) = if ymin.is_finite() && ymax > ymin { (ymin, ymax) } else { (ymin.min(0.0), ymin.max(0.0) + 1.0) };
         let mut chart = ChartBuilder::on(panel)
-            .caption(*task, ("sans-serif", 20))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(55)
+            .caption(*task, font(TITLE_SIZE))
+            .margin(16)
+            .x_label_area_size(60)
+            .y_label_area_size(90)
             .build_cartesian_2d(0.0..xmax, ymin..ymax)
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
+            .map_err(draw_error)?;
         chart
             .configure_mesh()
+            .x_labels(6)
+            .y_labels(6)
+            .max_light_lines(0)
+            .bold_line_style(BLACK.mix(0.12))
+            .label_style(font(TICK_SIZE))
+            .axis_desc_style(font(AXIS_SIZE))
             .x_desc("environment steps")
             .y_desc("evaluation return")
             .x_label_formatter(&|x| step_label(*x))
             .y_label_formatter(&|y| format!("{y:.0}"))
             .draw()
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
+            .map_err(draw_error)?;
         for (algo, s) in &series {
-            // The same colour for an algorithm in every panel.
-            let i = learn::algos::AlgoId::parse(algo).map_or(0, |a| learn::algos::AlgoId::ALL.iter().position(|b| *b == a).unwrap_or(0));
-            let color = Palette99::pick(i).to_rgba();
-            let band: Vec<(f64, f64)> = s.iter().map(|p| (p.0, p.1 + p.2)).chain(s.iter().rev().map(|p| (p.0, p.1 - p.2))).collect();
-            chart.draw_series(std::iter::once(Polygon::new(band, color.mix(0.2)))).map_err(|e| anyhow::anyhow!("{e}"))?;
-            chart
-                .draw_series(LineSeries::new(s.iter().map(|p| (p.0, p.1)), color.stroke_width(2)))
-                .map_err(|e| anyhow::anyhow!("{e}"))?
-                .label(*algo)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+            let c = colour(*algo);
+            let sd = |p: &(f64, f64, Option<f64>)| p.2.unwrap_or(0.0);
+            let band: Vec<(f64, f64)> = s.iter().map(|p| (p.0, p.1 + sd(p))).chain(s.iter().rev().map(|p| (p.0, p.1 - sd(p)))).collect();
+            chart.draw_series(std::iter::once(Polygon::new(band, c.mix(0.18)))).map_err(draw_error)?;
+            chart.draw_series(LineSeries::new(s.iter().map(|p| (p.0, p.1)), c.stroke_width(3))).map_err(draw_error)?;
         }
-        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|e| anyhow::anyhow!("{e}"))?;
     }
-    root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
+    // The legend: every algorithm of the figure, with its seeds (the fewest and most of a task).
+    let mut seeds: BTreeMap<&str, (AlgoId, usize, usize)> = BTreeMap::new();
+    for (algo, curves) in groups.values().flatten() {
+        let n = curves.iter().map(|c| c.seed).collect::<std::collections::BTreeSet<_>>().len();
+        let e = seeds.entry(algo).or_insert((curves[0].algo, n, n));
+        (e.1, e.2) = (e.1.min(n), e.2.max(n));
+    }
+    let entry_height = (LEGEND_SIZE * 7 / 4) as i32;
+    for (i, (name, (algo, fewest, most))) in seeds.iter().enumerate() {
+        let y = 60 + i as i32 * entry_height;
+        let count = if fewest == most { format!("{most}") } else { format!("{fewest}–{most}") };
+        let label = format!("{name}  ({count} seed{})", if *most == 1 { "" } else { "s" });
+        legend.draw(&PathElement::new(vec![(12, y), (56, y)], colour(*algo).stroke_width(4))).map_err(draw_error)?;
+        legend.draw(&Text::new(label, (68, y), left_centred(LEGEND_SIZE))).map_err(draw_error)?;
+    }
+    note.draw(&Text::new(CONVENTION, (24, (NOTE_HEIGHT / 2) as i32), left_centred(NOTE_SIZE))).map_err(draw_error)?;
+    root.present().map_err(draw_error)?;
     Ok(())
 }
 

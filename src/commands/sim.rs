@@ -33,8 +33,7 @@ struct Request {
 }
 
 /// Runs the loop until standard input closes.
-pub fn run(env: &str, physics: sim::Physics) -> Result<()> {
-    let spec = TaskSpec::parse(env)?;
+pub fn run(spec: TaskSpec, physics: sim::Physics) -> Result<()> {
     let mut env = sim::tasks::make_task(spec, physics)?;
     let stdin = std::io::stdin();
     let mut out = std::io::stdout().lock();

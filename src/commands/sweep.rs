@@ -9,12 +9,11 @@ use std::process::Command;
 /// Options of `d2pc sweep`.
 #[derive(Args)]
 pub struct SweepArgs {
-    /// Tasks, comma-separated.
-    #[arg(long, value_delimiter = ',', required = true)]
-    pub envs: Vec<String>,
+    #[arg(long, help = concat!(crate::cli::task_help!(), " Comma-separated."), value_parser = crate::cli::TaskSpecParser, value_delimiter = ',', required = true)]
+    pub envs: Vec<sim::TaskSpec>,
     /// Algorithms, comma-separated.
     #[arg(long, value_delimiter = ',', required = true)]
-    pub algos: Vec<String>,
+    pub algos: Vec<learn::algos::AlgoId>,
     /// Seeds: a range `0-4` or a list `0,3,7`.
     #[arg(long, default_value = "0-4")]
     pub seeds: String,
@@ -46,21 +45,15 @@ fn parse_seeds(s: &str) -> Result<Vec<u64>> {
 /// Runs `d2pc sweep`.
 pub fn run(args: SweepArgs) -> Result<()> {
     let seeds = parse_seeds(&args.seeds)?;
-    for e in &args.envs {
-        sim::TaskSpec::parse(e)?;
-    }
-    for a in &args.algos {
-        learn::algos::AlgoId::parse(a)?;
-    }
     if args.jobs == 0 {
         bail!("--jobs must be positive");
     }
     let mut grid = Vec::new();
-    for e in &args.envs {
-        for a in &args.algos {
+    for e in args.envs.iter().map(|e| e.name()) {
+        for a in args.algos.iter().map(|a| a.name()) {
             for &s in &seeds {
                 let dir = args.out.join(format!("{e}-{a}-seed{s}"));
-                let mut cmd: Vec<String> = vec!["train".into(), "--env".into(), e.clone(), "--algo".into(), a.clone(), "--seed".into(), s.to_string(), "--run-dir".into(), dir.display().to_string()];
+                let mut cmd: Vec<String> = vec!["train".into(), "--env".into(), e.clone(), "--algo".into(), a.into(), "--seed".into(), s.to_string(), "--run-dir".into(), dir.display().to_string()];
                 cmd.extend(args.train_args.iter().cloned());
                 grid.push(cmd);
             }

@@ -23,13 +23,12 @@ fn whole_number(s: &str) -> Result<u64, String> {
 /// the paper's protocol, the `--config` file, the options given here, `--set`.
 #[derive(Args)]
 pub struct TrainArgs {
-    /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum (or a Gymnasium id; `Hopper-v4` etc. give v4's semantics). Required unless --config names it.
+    #[arg(long, help = concat!(crate::cli::task_help!(), " Required unless --config names it."), value_parser = crate::cli::TaskSpecParser, required_unless_present_any = ["resume", "config"])]
+    pub env: Option<sim::TaskSpec>,
+    /// Algorithm. Required unless --config names it.
     #[arg(long, required_unless_present_any = ["resume", "config"])]
-    pub env: Option<String>,
-    /// Algorithm: sd2pc, d3pc, qpc, d3pc_ca, td3_dq, sac, td3, ddpg. Required unless --config names it.
-    #[arg(long, required_unless_present_any = ["resume", "config"])]
-    pub algo: Option<String>,
-    /// Physics backend: native (MuJoCo's formulation) or rapier [default: native, or the --config file's].
+    pub algo: Option<learn::algos::AlgoId>,
+    /// Physics backend [default: native, or the --config file's].
     #[arg(long)]
     pub physics: Option<sim::Physics>,
     /// Environment steps [default: 1000000, or the --config file's].
@@ -83,21 +82,15 @@ impl TrainArgs {
         let mut cfg = match &self.config {
             Some(path) => {
                 let file = RunConfig::load(path)?;
-                if let Some(env) = &self.env {
-                    let name = sim::TaskSpec::parse(env)?.name();
-                    if name != file.env {
-                        bail!("--env {env} contradicts {}, which sets env = \"{}\"", path.display(), file.env);
-                    }
+                if let Some(env) = self.env.filter(|e| *e != file.env.0) {
+                    bail!("--env {} contradicts {}, which sets env = \"{}\"", env.name(), path.display(), file.env.0.name());
                 }
-                if let Some(algo) = &self.algo {
-                    let id = learn::algos::AlgoId::parse(algo)?;
-                    if id != file.agent.algo() {
-                        bail!("--algo {algo} contradicts {}, whose agent is {}", path.display(), file.agent.algo().name());
-                    }
+                if let Some(algo) = self.algo.filter(|a| *a != file.agent.algo()) {
+                    bail!("--algo {} contradicts {}, whose agent is {}", algo.name(), path.display(), file.agent.algo().name());
                 }
                 file
             }
-            None => RunConfig::protocol(self.env.as_deref().expect("clap"), self.algo.as_deref().expect("clap"), 0)?,
+            None => RunConfig::protocol(self.env.expect("clap"), self.algo.expect("clap"), 0),
         };
         cfg.physics = self.physics.map_or(cfg.physics, crate::run_config::Backend);
         cfg.seed = self.seed.unwrap_or(cfg.seed);
@@ -136,7 +129,7 @@ pub fn run(args: TrainArgs) -> Result<()> {
                 run_dir::create_at(dir, &cfg, args.force)?;
                 dir.clone()
             }
-            None => run_dir::create_named(&args.out, &format!("{}-{}-seed{}", cfg.env, cfg.agent.algo().name(), cfg.seed), &cfg)?,
+            None => run_dir::create_named(&args.out, &format!("{}-{}-seed{}", cfg.env.0.name(), cfg.agent.algo().name(), cfg.seed), &cfg)?,
         };
         run_dir::check_writable(&dir)?;
         trainer.set_dir(&dir);

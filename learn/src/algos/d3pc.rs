@@ -8,7 +8,7 @@
 //! action from the online `Q_d`, the online critics as constants. Soft updates of
 //! `θ_d', θ_Q1', θ_Q2'` every step (Algorithm 2).
 
-use super::{Agent, AlgoId, CommonConfig, Metrics};
+use super::{Agent, AlgoId, Algorithm, CommonConfig, Metrics, PortablePolicy};
 use crate::adam::AdamConfig;
 use crate::bins::BinGrid;
 use crate::components::{BinExploration, Critics, DecomposedQ, TrainedNet};
@@ -48,9 +48,26 @@ impl D3pcConfig {
     }
 }
 
-impl D3pcConfig {
-    /// Checks every setting; the error names the key.
-    pub fn validate(&self) -> Result<()> {
+impl Algorithm for D3pcConfig {
+    const METRICS: &'static [&'static str] = &["critic_loss", "qd_loss"];
+
+    fn for_task(lr: f64) -> Self {
+        Self::with_lr(lr)
+    }
+
+    fn common(&self) -> &CommonConfig {
+        &self.common
+    }
+
+    fn common_mut(&mut self) -> &mut CommonConfig {
+        &mut self.common
+    }
+
+    fn build(&self, obs_dim: usize, act_dim: usize, rng: &mut SeededRng) -> Result<Box<dyn Agent>> {
+        Ok(Box::new(D3pc::new(self.clone(), obs_dim, act_dim, rng)?))
+    }
+
+    fn validate(&self) -> Result<()> {
         self.common.validate()?;
         crate::settings::positive("qd_lr", self.qd_lr)?;
         crate::settings::at_least("n_bins", self.n_bins as u64, 2)?;
@@ -139,5 +156,9 @@ impl Agent for D3pc {
 
     fn nets_mut(&mut self) -> Vec<(String, &mut TrainedNet)> {
         self.decomposed_nets_mut()
+    }
+
+    fn portable_policy(&self) -> PortablePolicy<'_> {
+        PortablePolicy::argmax_bins("qd", &self.qd.net.net, self.cfg.n_bins)
     }
 }

@@ -8,7 +8,7 @@
 //! is TD3's (`−Q_1`, every `h` updates); D16 the paper's per-task learning rate for the actor.
 
 use super::d3pc::{D3pc, D3pcConfig};
-use super::{Agent, AlgoId, Metrics};
+use super::{Agent, AlgoId, Algorithm, CommonConfig, Metrics, PortablePolicy};
 use crate::adam::AdamConfig;
 use crate::components::{DeterministicActor, TrainedNet};
 use crate::error::Result;
@@ -43,9 +43,26 @@ impl D3pcCaConfig {
     }
 }
 
-impl D3pcCaConfig {
-    /// Checks every setting; the error names the key.
-    pub fn validate(&self) -> Result<()> {
+impl Algorithm for D3pcCaConfig {
+    const METRICS: &'static [&'static str] = &["critic_loss", "qd_loss", "actor_loss"];
+
+    fn for_task(lr: f64) -> Self {
+        Self::with_lr(lr)
+    }
+
+    fn common(&self) -> &CommonConfig {
+        &self.d3pc.common
+    }
+
+    fn common_mut(&mut self) -> &mut CommonConfig {
+        &mut self.d3pc.common
+    }
+
+    fn build(&self, obs_dim: usize, act_dim: usize, rng: &mut SeededRng) -> Result<Box<dyn Agent>> {
+        Ok(Box::new(D3pcCa::new(self.clone(), obs_dim, act_dim, rng)?))
+    }
+
+    fn validate(&self) -> Result<()> {
         self.d3pc.validate()?;
         crate::settings::positive("actor_lr", self.actor_lr)?;
         crate::settings::at_least("policy_delay", self.policy_delay, 1)
@@ -104,6 +121,10 @@ impl Agent for D3pcCa {
         let mut v = self.d3pc.decomposed_nets_mut();
         v.push(("actor".to_string(), &mut self.actor.net));
         v
+    }
+
+    fn portable_policy(&self) -> PortablePolicy<'_> {
+        PortablePolicy::tanh_actor(&self.actor)
     }
 
     fn scalars(&self) -> serde_json::Value {

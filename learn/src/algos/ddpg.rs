@@ -5,7 +5,7 @@
 //! It is TD3 with its three additions switched off, so it runs on the same code path.
 
 use super::td3::{Td3, Td3Config};
-use super::AlgoId;
+use super::{Agent, AlgoId, Algorithm, CommonConfig};
 use crate::error::Result;
 use crate::rng::SeededRng;
 use serde::{Deserialize, Serialize};
@@ -23,6 +23,30 @@ crate::described! {
 impl Default for DdpgConfig {
     fn default() -> Self {
         Self { td3: Td3Config { twin_critics: false, target_noise: 0.0, policy_delay: 1, ..Td3Config::default() } }
+    }
+}
+
+impl Algorithm for DdpgConfig {
+    const METRICS: &'static [&'static str] = <Td3Config as Algorithm>::METRICS;
+
+    fn for_task(_lr: f64) -> Self {
+        Self::default()
+    }
+
+    fn common(&self) -> &CommonConfig {
+        &self.td3.common
+    }
+
+    fn common_mut(&mut self) -> &mut CommonConfig {
+        &mut self.td3.common
+    }
+
+    fn validate(&self) -> Result<()> {
+        self.td3.validate()
+    }
+
+    fn build(&self, obs_dim: usize, act_dim: usize, rng: &mut SeededRng) -> Result<Box<dyn Agent>> {
+        Ok(Box::new(ddpg(self.clone(), obs_dim, act_dim, rng)?))
     }
 }
 

@@ -1,4 +1,5 @@
-//! The [`Agent`] interface, the algorithm registry and the configurations.
+//! The [`Agent`] interface, the algorithm registry ([`Algorithm`], [`registry!`]: [`AlgoId`],
+//! [`AlgoConfig`]) and the settings every algorithm shares.
 //!
 //! One file per algorithm, each following its pseudo-code in the paper's appendix as
 //! `docs/ALGORITHMS.md` specifies it (its index maps every equation and Algorithm to the code):
@@ -13,6 +14,10 @@ pub mod sac;
 pub mod sd2pc;
 pub mod td3;
 pub mod td3_dq;
+
+mod portable;
+
+pub use portable::{NetworkSpec, PolicyKind, PolicySpec, PortablePolicy};
 
 use crate::components::{Critics, TrainedNet};
 use crate::error::{Error, Result};
@@ -42,6 +47,9 @@ pub trait Agent: Send {
     fn nets(&self) -> Vec<(String, &TrainedNet)>;
     /// The same networks, mutable.
     fn nets_mut(&mut self) -> Vec<(String, &mut TrainedNet)>;
+    /// The deterministic evaluation policy (`act(…, explore = false)`) as networks and a rule,
+    /// for `policy.json` and `policy.safetensors`.
+    fn portable_policy(&self) -> PortablePolicy<'_>;
     /// Algorithm-specific scalar state (temperature, β, counters), as JSON.
     fn scalars(&self) -> serde_json::Value {
         serde_json::Value::Null
@@ -100,46 +108,140 @@ pub fn load_agent_from(agent: &mut dyn Agent, path: &Path, bytes: &[u8]) -> Resu
     agent.set_scalars(&scalars)
 }
 
-/// The algorithms.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum AlgoId {
+/// What makes an algorithm an algorithm, implemented once by its configuration type in the
+/// algorithm's own file. [`registry!`] lists the algorithms; [`AlgoId`], [`AlgoConfig`] and
+/// everything that differs between algorithms are derived from the list and these implementations.
+pub trait Algorithm: Clone + std::fmt::Debug + PartialEq + Serialize + serde::de::DeserializeOwned + crate::settings::Described {
+    /// The names of the metrics its updates report ([`Agent::update`]), in order: the metric
+    /// columns of its `progress.csv`. An update may leave some out (a delayed actor's loss).
+    const METRICS: &'static [&'static str];
+    /// Whether its evaluations also score the sampled policy (SD2PC's argmax policy has no
+    /// zero-action bin with an even N, `docs/ALGORITHMS.md#d7`).
+    const SAMPLED_EVALUATION: bool = false;
+    /// The defaults, with `lr` the paper's learning rate for the task (the paper's algorithms
+    /// take it; the baselines keep their own papers' rates).
+    fn for_task(lr: f64) -> Self;
+    /// The shared settings.
+    fn common(&self) -> &CommonConfig;
+    /// The shared settings, mutable.
+    fn common_mut(&mut self) -> &mut CommonConfig;
+    /// Checks every setting (ranges, finiteness); the error names the key, its value and what is
+    /// expected.
+    fn validate(&self) -> Result<()>;
+    /// A fresh agent for observations of `obs_dim` and actions of `act_dim` (both positive, the
+    /// settings valid), its networks initialised from `rng`.
+    fn build(&self, obs_dim: usize, act_dim: usize, rng: &mut SeededRng) -> Result<Box<dyn Agent>>;
+}
+
+/// Declares the algorithms from their list: `Variant = "name", ConfigType;` with the variant's doc
+/// comment. Generates [`AlgoId`] (with a `clap::ValueEnum` under the `clap` feature) and
+/// [`AlgoConfig`] (tagged by `algo = "name"` in a run's `config.toml`), and their dispatch to the
+/// [`Algorithm`] implementations.
+macro_rules! registry {
+    ($( $(#[doc = $doc:literal])+ $id:ident = $name:literal, $config:ty; )+) => {
+        /// The algorithms.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+        #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+        pub enum AlgoId {
+            $( $(#[doc = $doc])+ #[serde(rename = $name)] #[cfg_attr(feature = "clap", value(name = $name))] $id, )+
+        }
+
+        impl AlgoId {
+            /// Every algorithm, in the paper's order then the baselines.
+            pub const ALL: [AlgoId; [$($name),+].len()] = [$(AlgoId::$id),+];
+
+            /// The command-line name.
+            pub fn name(self) -> &'static str {
+                match self { $(AlgoId::$id => $name,)+ }
+            }
+
+            /// The metrics its updates report, in order ([`Algorithm::METRICS`]).
+            pub fn metrics(self) -> &'static [&'static str] {
+                match self { $(AlgoId::$id => <$config as Algorithm>::METRICS,)+ }
+            }
+
+            /// Whether its evaluations also score the sampled policy ([`Algorithm::SAMPLED_EVALUATION`]).
+            pub fn sampled_evaluation(self) -> bool {
+                match self { $(AlgoId::$id => <$config as Algorithm>::SAMPLED_EVALUATION,)+ }
+            }
+        }
+
+        /// The configuration of any algorithm.
+        #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+        #[serde(tag = "algo", deny_unknown_fields)]
+        pub enum AlgoConfig {
+            $( $(#[doc = $doc])+ #[serde(rename = $name)] $id($config), )+
+        }
+
+        impl AlgoConfig {
+            /// The paper's (or the baseline's own paper's) defaults for `algo` on `task`.
+            pub fn for_task(algo: AlgoId, task: &str) -> Self {
+                let lr = paper_learning_rate(task);
+                match algo { $(AlgoId::$id => AlgoConfig::$id(<$config as Algorithm>::for_task(lr)),)+ }
+            }
+
+            /// Which algorithm this configures.
+            pub fn algo(&self) -> AlgoId {
+                match self { $(AlgoConfig::$id(_) => AlgoId::$id,)+ }
+            }
+
+            /// The shared settings.
+            pub fn common(&self) -> &CommonConfig {
+                match self { $(AlgoConfig::$id(c) => c.common(),)+ }
+            }
+
+            /// The shared settings, mutable.
+            pub fn common_mut(&mut self) -> &mut CommonConfig {
+                match self { $(AlgoConfig::$id(c) => c.common_mut(),)+ }
+            }
+
+            /// Checks every setting of the algorithm (ranges, finiteness); the error names the key,
+            /// its value and what is expected.
+            pub fn validate(&self) -> Result<()> {
+                match self { $(AlgoConfig::$id(c) => c.validate(),)+ }
+            }
+
+            /// Builds the agent for observations of `obs_dim` and actions of `act_dim`, its
+            /// networks initialised from `rng`.
+            pub fn build(&self, obs_dim: usize, act_dim: usize, rng: &mut SeededRng) -> Result<Box<dyn Agent>> {
+                if obs_dim == 0 || act_dim == 0 {
+                    return Err(Error::Config(format!("observation and action sizes must be positive, got {obs_dim} and {act_dim}")));
+                }
+                self.validate()?;
+                match self { $(AlgoConfig::$id(c) => c.build(obs_dim, act_dim, rng),)+ }
+            }
+        }
+
+        impl crate::settings::Described for AlgoConfig {
+            fn describe(&self, prefix: &str, out: &mut Vec<(String, String)>) {
+                out.push((format!("{prefix}algo"), "The algorithm (set by --algo).".to_string()));
+                match self { $(AlgoConfig::$id(c) => c.describe(prefix, out),)+ }
+            }
+        }
+    };
+}
+
+// The registry: every algorithm once. A new one is its own file (`pub mod` above) and a line here.
+registry! {
     /// Soft stochastic decomposed discrete policy-critic (Algorithm 1).
-    Sd2pc,
+    Sd2pc = "sd2pc", sd2pc::Sd2pcConfig;
     /// Deterministic decomposed discrete policy-critic (Algorithm 2).
-    D3pc,
+    D3pc = "d3pc", d3pc::D3pcConfig;
     /// Q-policy-critic (Algorithm 3).
-    Qpc,
+    Qpc = "qpc", qpc::QpcConfig;
     /// D3PC with a continuous actor (Algorithm 4).
-    D3pcCa,
+    D3pcCa = "d3pc_ca", d3pc_ca::D3pcCaConfig;
     /// TD3 with a decomposed Q network (Algorithm 5).
-    Td3Dq,
+    Td3Dq = "td3_dq", td3_dq::Td3DqConfig;
     /// Soft actor-critic (Haarnoja et al. 2018).
-    Sac,
+    Sac = "sac", sac::SacConfig;
     /// Twin delayed DDPG (Fujimoto et al. 2018).
-    Td3,
+    Td3 = "td3", td3::Td3Config;
     /// Deep deterministic policy gradient (Lillicrap et al. 2016), as re-tuned in the TD3 paper.
-    Ddpg,
+    Ddpg = "ddpg", ddpg::DdpgConfig;
 }
 
 impl AlgoId {
-    /// Every algorithm, in the paper's order then the baselines.
-    pub const ALL: [AlgoId; 8] = [AlgoId::Sd2pc, AlgoId::D3pc, AlgoId::Qpc, AlgoId::D3pcCa, AlgoId::Td3Dq, AlgoId::Sac, AlgoId::Td3, AlgoId::Ddpg];
-
-    /// The command-line name.
-    pub fn name(self) -> &'static str {
-        match self {
-            AlgoId::Sd2pc => "sd2pc",
-            AlgoId::D3pc => "d3pc",
-            AlgoId::Qpc => "qpc",
-            AlgoId::D3pcCa => "d3pc_ca",
-            AlgoId::Td3Dq => "td3_dq",
-            AlgoId::Sac => "sac",
-            AlgoId::Td3 => "td3",
-            AlgoId::Ddpg => "ddpg",
-        }
-    }
-
     /// Parses a name (case-insensitive, `-` or `_`); the error lists the valid names.
     pub fn parse(name: &str) -> Result<Self> {
         let norm = name.to_ascii_lowercase().replace('-', "_");
@@ -148,7 +250,6 @@ impl AlgoId {
         })
     }
 }
-
 /// Learning rate of the paper's Tables 1–3: 3e-4 for Humanoid and Ant, 1e-3 otherwise.
 pub fn paper_learning_rate(task: &str) -> f64 {
     let t = task.to_ascii_lowercase();
@@ -206,137 +307,6 @@ impl CommonConfig {
         }
         positive("critic_lr", self.critic_lr)?;
         at_least("threads", self.threads as u64, 1)
-    }
-}
-
-/// The configuration of any algorithm.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "algo", rename_all = "snake_case", deny_unknown_fields)]
-pub enum AlgoConfig {
-    /// SD2PC.
-    Sd2pc(sd2pc::Sd2pcConfig),
-    /// D3PC.
-    D3pc(d3pc::D3pcConfig),
-    /// QPC.
-    Qpc(qpc::QpcConfig),
-    /// D3PC-CA.
-    D3pcCa(d3pc_ca::D3pcCaConfig),
-    /// TD3-DQ.
-    Td3Dq(td3_dq::Td3DqConfig),
-    /// SAC.
-    Sac(sac::SacConfig),
-    /// TD3.
-    Td3(td3::Td3Config),
-    /// DDPG.
-    Ddpg(ddpg::DdpgConfig),
-}
-
-impl AlgoConfig {
-    /// The paper's (or the baseline's own paper's) defaults for `algo` on `task`.
-    pub fn for_task(algo: AlgoId, task: &str) -> Self {
-        let lr = paper_learning_rate(task);
-        match algo {
-            AlgoId::Sd2pc => AlgoConfig::Sd2pc(sd2pc::Sd2pcConfig::with_lr(lr)),
-            AlgoId::D3pc => AlgoConfig::D3pc(d3pc::D3pcConfig::with_lr(lr)),
-            AlgoId::Qpc => AlgoConfig::Qpc(qpc::QpcConfig::with_lr(lr)),
-            AlgoId::D3pcCa => AlgoConfig::D3pcCa(d3pc_ca::D3pcCaConfig::with_lr(lr)),
-            AlgoId::Td3Dq => AlgoConfig::Td3Dq(td3_dq::Td3DqConfig::with_lr(lr)),
-            AlgoId::Sac => AlgoConfig::Sac(sac::SacConfig::default()),
-            AlgoId::Td3 => AlgoConfig::Td3(td3::Td3Config::default()),
-            AlgoId::Ddpg => AlgoConfig::Ddpg(ddpg::DdpgConfig::default()),
-        }
-    }
-
-    /// Which algorithm this configures.
-    pub fn algo(&self) -> AlgoId {
-        match self {
-            AlgoConfig::Sd2pc(_) => AlgoId::Sd2pc,
-            AlgoConfig::D3pc(_) => AlgoId::D3pc,
-            AlgoConfig::Qpc(_) => AlgoId::Qpc,
-            AlgoConfig::D3pcCa(_) => AlgoId::D3pcCa,
-            AlgoConfig::Td3Dq(_) => AlgoId::Td3Dq,
-            AlgoConfig::Sac(_) => AlgoId::Sac,
-            AlgoConfig::Td3(_) => AlgoId::Td3,
-            AlgoConfig::Ddpg(_) => AlgoId::Ddpg,
-        }
-    }
-
-    /// The shared settings.
-    pub fn common(&self) -> &CommonConfig {
-        match self {
-            AlgoConfig::Sd2pc(c) => &c.common,
-            AlgoConfig::D3pc(c) => &c.common,
-            AlgoConfig::Qpc(c) => &c.common,
-            AlgoConfig::D3pcCa(c) => &c.d3pc.common,
-            AlgoConfig::Td3Dq(c) => &c.td3.common,
-            AlgoConfig::Sac(c) => &c.common,
-            AlgoConfig::Td3(c) => &c.common,
-            AlgoConfig::Ddpg(c) => &c.td3.common,
-        }
-    }
-
-    /// The shared settings, mutable.
-    pub fn common_mut(&mut self) -> &mut CommonConfig {
-        match self {
-            AlgoConfig::Sd2pc(c) => &mut c.common,
-            AlgoConfig::D3pc(c) => &mut c.common,
-            AlgoConfig::Qpc(c) => &mut c.common,
-            AlgoConfig::D3pcCa(c) => &mut c.d3pc.common,
-            AlgoConfig::Td3Dq(c) => &mut c.td3.common,
-            AlgoConfig::Sac(c) => &mut c.common,
-            AlgoConfig::Td3(c) => &mut c.common,
-            AlgoConfig::Ddpg(c) => &mut c.td3.common,
-        }
-    }
-
-    /// Checks every setting of the algorithm (ranges, finiteness); the error names the key, its
-    /// value and what is expected.
-    pub fn validate(&self) -> Result<()> {
-        match self {
-            AlgoConfig::Sd2pc(c) => c.validate(),
-            AlgoConfig::D3pc(c) => c.validate(),
-            AlgoConfig::Qpc(c) => c.validate(),
-            AlgoConfig::D3pcCa(c) => c.validate(),
-            AlgoConfig::Td3Dq(c) => c.validate(),
-            AlgoConfig::Sac(c) => c.validate(),
-            AlgoConfig::Td3(c) => c.validate(),
-            AlgoConfig::Ddpg(c) => c.td3.validate(),
-        }
-    }
-
-    /// Builds the agent for observations of `obs_dim` and actions of `act_dim`, its networks
-    /// initialised from `rng`.
-    pub fn build(&self, obs_dim: usize, act_dim: usize, rng: &mut SeededRng) -> Result<Box<dyn Agent>> {
-        if obs_dim == 0 || act_dim == 0 {
-            return Err(Error::Config(format!("observation and action sizes must be positive, got {obs_dim} and {act_dim}")));
-        }
-        self.validate()?;
-        Ok(match self {
-            AlgoConfig::Sd2pc(c) => Box::new(sd2pc::Sd2pc::new(c.clone(), obs_dim, act_dim, rng)?),
-            AlgoConfig::D3pc(c) => Box::new(d3pc::D3pc::new(c.clone(), obs_dim, act_dim, rng)?),
-            AlgoConfig::Qpc(c) => Box::new(qpc::Qpc::new(c.clone(), obs_dim, act_dim, rng)?),
-            AlgoConfig::D3pcCa(c) => Box::new(d3pc_ca::D3pcCa::new(c.clone(), obs_dim, act_dim, rng)?),
-            AlgoConfig::Td3Dq(c) => Box::new(td3_dq::Td3Dq::new(c.clone(), obs_dim, act_dim, rng)?),
-            AlgoConfig::Sac(c) => Box::new(sac::Sac::new(c.clone(), obs_dim, act_dim, rng)?),
-            AlgoConfig::Td3(c) => Box::new(td3::Td3::new(c.clone(), obs_dim, act_dim, rng)?),
-            AlgoConfig::Ddpg(c) => Box::new(ddpg::ddpg(c.clone(), obs_dim, act_dim, rng)?),
-        })
-    }
-}
-
-impl crate::settings::Described for AlgoConfig {
-    fn describe(&self, prefix: &str, out: &mut Vec<(String, String)>) {
-        out.push((format!("{prefix}algo"), "The algorithm (set by --algo).".to_string()));
-        match self {
-            AlgoConfig::Sd2pc(c) => c.describe(prefix, out),
-            AlgoConfig::D3pc(c) => c.describe(prefix, out),
-            AlgoConfig::Qpc(c) => c.describe(prefix, out),
-            AlgoConfig::D3pcCa(c) => c.describe(prefix, out),
-            AlgoConfig::Td3Dq(c) => c.describe(prefix, out),
-            AlgoConfig::Sac(c) => c.describe(prefix, out),
-            AlgoConfig::Td3(c) => c.describe(prefix, out),
-            AlgoConfig::Ddpg(c) => c.describe(prefix, out),
-        }
     }
 }
 

@@ -11,7 +11,7 @@
 //! noise σ = 0.05); D14 evaluation is the deterministic mixture `β μ(s) + (1 − β) μ_p(s)` at the
 //! current β.
 
-use super::{parse_scalars, Agent, AlgoId, CommonConfig, Metrics};
+use super::{parse_scalars, Agent, AlgoId, Algorithm, CommonConfig, Metrics, PolicyKind, PortablePolicy};
 use crate::adam::AdamConfig;
 use crate::bins::BinGrid;
 use crate::components::{add_gaussian_noise, BetaSchedule, BinExploration, Critics, DecomposedQ, DeterministicActor, TrainedNet};
@@ -74,9 +74,26 @@ impl QpcConfig {
     }
 }
 
-impl QpcConfig {
-    /// Checks every setting; the error names the key.
-    pub fn validate(&self) -> Result<()> {
+impl Algorithm for QpcConfig {
+    const METRICS: &'static [&'static str] = &["critic_loss", "qd_loss", "beta", "actor_loss"];
+
+    fn for_task(lr: f64) -> Self {
+        Self::with_lr(lr)
+    }
+
+    fn common(&self) -> &CommonConfig {
+        &self.common
+    }
+
+    fn common_mut(&mut self) -> &mut CommonConfig {
+        &mut self.common
+    }
+
+    fn build(&self, obs_dim: usize, act_dim: usize, rng: &mut SeededRng) -> Result<Box<dyn Agent>> {
+        Ok(Box::new(Qpc::new(self.clone(), obs_dim, act_dim, rng)?))
+    }
+
+    fn validate(&self) -> Result<()> {
         use crate::settings::{at_least, non_negative, positive, within};
         self.common.validate()?;
         positive("qd_lr", self.qd_lr)?;
@@ -206,6 +223,15 @@ impl Agent for Qpc {
 
     fn nets_mut(&mut self) -> Vec<(String, &mut TrainedNet)> {
         super::with_critics_mut(vec![("qd".to_string(), &mut self.qd.net), ("actor".to_string(), &mut self.actor.net)], &mut self.critics)
+    }
+
+    fn portable_policy(&self) -> PortablePolicy<'_> {
+        PortablePolicy {
+            kind: PolicyKind::QpcMixture,
+            networks: vec![("qd", &self.qd.net.net), ("actor", &self.actor.net.net)],
+            n_bins: Some(self.cfg.n_bins),
+            beta: Some(self.beta.beta), // D14: the mixture at the current β
+        }
     }
 
     fn scalars(&self) -> serde_json::Value {

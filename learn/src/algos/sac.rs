@@ -5,7 +5,7 @@
 //! `min_j Q'_j(s', a') − α log π(a'|s')`, reparameterised actor loss, temperature on
 //! `J(α) = α (H − H̄)` with `H̄ = −M`. Settings of the paper: 256-256, Adam 3e-4, batch 256, τ = 0.005.
 
-use super::{layer_sizes, parse_scalars, Agent, AlgoId, CommonConfig, Metrics};
+use super::{layer_sizes, parse_scalars, Agent, AlgoId, Algorithm, CommonConfig, Metrics, PolicyKind, PortablePolicy};
 use crate::adam::{AdamConfig, BoundedScalar};
 use crate::components::{standard_normal, Critics, TrainedNet};
 use crate::error::{Error, Result};
@@ -40,9 +40,26 @@ impl Default for SacConfig {
     }
 }
 
-impl SacConfig {
-    /// Checks every setting; the error names the key.
-    pub fn validate(&self) -> Result<()> {
+impl Algorithm for SacConfig {
+    const METRICS: &'static [&'static str] = &["critic_loss", "actor_loss", "alpha_loss", "alpha", "entropy"];
+
+    fn for_task(_lr: f64) -> Self {
+        Self::default()
+    }
+
+    fn common(&self) -> &CommonConfig {
+        &self.common
+    }
+
+    fn common_mut(&mut self) -> &mut CommonConfig {
+        &mut self.common
+    }
+
+    fn build(&self, obs_dim: usize, act_dim: usize, rng: &mut SeededRng) -> Result<Box<dyn Agent>> {
+        Ok(Box::new(Sac::new(self.clone(), obs_dim, act_dim, rng)?))
+    }
+
+    fn validate(&self) -> Result<()> {
         use crate::settings::{finite, positive};
         self.common.validate()?;
         positive("actor_lr", self.actor_lr)?;
@@ -161,6 +178,10 @@ impl Agent for Sac {
 
     fn nets_mut(&mut self) -> Vec<(String, &mut TrainedNet)> {
         super::with_critics_mut(vec![("actor".to_string(), &mut self.actor)], &mut self.critics)
+    }
+
+    fn portable_policy(&self) -> PortablePolicy<'_> {
+        PortablePolicy { kind: PolicyKind::SacMean, networks: vec![("actor", &self.actor.net)], n_bins: None, beta: None }
     }
 
     fn scalars(&self) -> serde_json::Value {

@@ -11,7 +11,7 @@
 //! trained on the expected per-dimension entropy and clipped to `[-10, 2]`; D6 one joint sample
 //! `ã ~ π(s)` per state for eqs. 24 and 30; D7 evaluation by the most likely bin.
 
-use super::{layer_sizes, parse_scalars, Agent, AlgoId, CommonConfig, Metrics};
+use super::{layer_sizes, parse_scalars, Agent, AlgoId, Algorithm, CommonConfig, Metrics, PortablePolicy};
 use crate::adam::{AdamConfig, BoundedScalar};
 use crate::bins::BinGrid;
 use crate::components::{argmax_rows, Critics, TrainedNet};
@@ -77,9 +77,27 @@ impl Sd2pcConfig {
     }
 }
 
-impl Sd2pcConfig {
-    /// Checks every setting; the error names the key.
-    pub fn validate(&self) -> Result<()> {
+impl Algorithm for Sd2pcConfig {
+    const METRICS: &'static [&'static str] = &["critic_loss", "policy_loss", "alpha_loss", "alpha", "entropy"];
+    const SAMPLED_EVALUATION: bool = true;
+
+    fn for_task(lr: f64) -> Self {
+        Self::with_lr(lr)
+    }
+
+    fn common(&self) -> &CommonConfig {
+        &self.common
+    }
+
+    fn common_mut(&mut self) -> &mut CommonConfig {
+        &mut self.common
+    }
+
+    fn build(&self, obs_dim: usize, act_dim: usize, rng: &mut SeededRng) -> Result<Box<dyn Agent>> {
+        Ok(Box::new(Sd2pc::new(self.clone(), obs_dim, act_dim, rng)?))
+    }
+
+    fn validate(&self) -> Result<()> {
         use crate::settings::{at_least, finite, positive, within};
         self.common.validate()?;
         positive("policy_lr", self.policy_lr)?;
@@ -274,6 +292,10 @@ impl Agent for Sd2pc {
 
     fn nets_mut(&mut self) -> Vec<(String, &mut TrainedNet)> {
         super::with_critics_mut(vec![("policy".to_string(), &mut self.policy)], &mut self.critics)
+    }
+
+    fn portable_policy(&self) -> PortablePolicy<'_> {
+        PortablePolicy::argmax_bins("policy", &self.policy.net, self.cfg.n_bins)
     }
 
     fn scalars(&self) -> serde_json::Value {

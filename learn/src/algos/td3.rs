@@ -4,7 +4,7 @@
 //! critic updates, Gaussian exploration. Settings of the authors' reference implementation
 //! (sfujimoto/TD3): 256-256 networks, Adam 3e-4, batch 256, τ = 0.005, σ = 0.1, σ' = 0.2, c = 0.5.
 
-use super::{Agent, AlgoId, CommonConfig, Metrics};
+use super::{Agent, AlgoId, Algorithm, CommonConfig, Metrics, PortablePolicy};
 use crate::adam::AdamConfig;
 use crate::components::{add_gaussian_noise, standard_normal, Critics, DeterministicActor, TrainedNet};
 use crate::error::Result;
@@ -60,9 +60,26 @@ impl Td3Config {
     }
 }
 
-impl Td3Config {
-    /// Checks every setting; the error names the key.
-    pub fn validate(&self) -> Result<()> {
+impl Algorithm for Td3Config {
+    const METRICS: &'static [&'static str] = &["critic_loss", "actor_loss"];
+
+    fn for_task(_lr: f64) -> Self {
+        Self::default()
+    }
+
+    fn common(&self) -> &CommonConfig {
+        &self.common
+    }
+
+    fn common_mut(&mut self) -> &mut CommonConfig {
+        &mut self.common
+    }
+
+    fn build(&self, obs_dim: usize, act_dim: usize, rng: &mut SeededRng) -> Result<Box<dyn Agent>> {
+        Ok(Box::new(Td3::new(self.clone(), obs_dim, act_dim, rng)?))
+    }
+
+    fn validate(&self) -> Result<()> {
         use crate::settings::{at_least, non_negative, positive};
         self.common.validate()?;
         positive("actor_lr", self.actor_lr)?;
@@ -151,6 +168,10 @@ impl Agent for Td3 {
 
     fn nets_mut(&mut self) -> Vec<(String, &mut TrainedNet)> {
         super::with_critics_mut(vec![("actor".to_string(), &mut self.actor.net)], &mut self.critics)
+    }
+
+    fn portable_policy(&self) -> PortablePolicy<'_> {
+        PortablePolicy::tanh_actor(&self.actor)
     }
 
     fn scalars(&self) -> serde_json::Value {

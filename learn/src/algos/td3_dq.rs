@@ -10,7 +10,7 @@
 //! paper's per-task learning rate for every network; D10 eq. 33 as in D3PC.
 
 use super::td3::{Td3, Td3Config};
-use super::{Agent, AlgoId, Metrics};
+use super::{Agent, AlgoId, Algorithm, CommonConfig, Metrics, PortablePolicy};
 use crate::adam::AdamConfig;
 use crate::bins::BinGrid;
 use crate::components::{DecomposedQ, TrainedNet};
@@ -46,9 +46,26 @@ impl Td3DqConfig {
     }
 }
 
-impl Td3DqConfig {
-    /// Checks every setting; the error names the key.
-    pub fn validate(&self) -> Result<()> {
+impl Algorithm for Td3DqConfig {
+    const METRICS: &'static [&'static str] = &["critic_loss", "actor_loss", "qd_loss"];
+
+    fn for_task(lr: f64) -> Self {
+        Self::with_lr(lr)
+    }
+
+    fn common(&self) -> &CommonConfig {
+        &self.td3.common
+    }
+
+    fn common_mut(&mut self) -> &mut CommonConfig {
+        &mut self.td3.common
+    }
+
+    fn build(&self, obs_dim: usize, act_dim: usize, rng: &mut SeededRng) -> Result<Box<dyn Agent>> {
+        Ok(Box::new(Td3Dq::new(self.clone(), obs_dim, act_dim, rng)?))
+    }
+
+    fn validate(&self) -> Result<()> {
         self.td3.validate()?;
         crate::settings::positive("qd_lr", self.qd_lr)?;
         crate::settings::at_least("n_bins", self.n_bins as u64, 2)
@@ -103,6 +120,10 @@ impl Agent for Td3Dq {
         let mut v = self.td3.nets_mut();
         v.push(("qd".to_string(), &mut self.qd.net));
         v
+    }
+
+    fn portable_policy(&self) -> PortablePolicy<'_> {
+        PortablePolicy::argmax_bins("qd", &self.qd.net.net, self.grid.len()) // evaluation: μ(s) of Q_d
     }
 
     fn scalars(&self) -> serde_json::Value {

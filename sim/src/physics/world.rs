@@ -12,6 +12,7 @@ use std::str::FromStr;
 
 /// Which physics backend simulates a world.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Physics {
     /// MuJoCo's own formulation in f64 (`physics/native`): soft constraints solved as MuJoCo's
