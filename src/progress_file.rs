@@ -235,7 +235,8 @@ mod tests {
         truncate(&path, AlgoId::Td3, 1000).unwrap();
         let new = std::fs::read_to_string(&path).unwrap();
         assert_eq!(new.lines().nth(2).unwrap(), "500,2.0,9,12.500,20.000,2.000,,50.0,0.500000,-1.000000");
-        assert_eq!(read(&path, AlgoId::Td3).unwrap().unwrap().records, p.records, "the rewrite keeps every figure");
+        let lines = |records: &[Record]| records.iter().map(|r| r.to_line().unwrap()).collect::<Vec<_>>();
+        assert_eq!(lines(&read(&path, AlgoId::Td3).unwrap().unwrap().records), lines(&p.records), "the rewrite keeps every figure");
         // A metric the algorithm does not have, and a header of another algorithm, are named.
         std::fs::write(&path, old.replace("actor_loss=", "qd_loss=")).unwrap();
         let err = format!("{:#}", read(&path, AlgoId::Td3).err().unwrap());

@@ -468,3 +468,6 @@ fn append_row(progress: &mut std::fs::File, row: &[u8], step: u64) -> std::io::R
     progress.write_all(row)?;
     progress.flush()
 }
+
+#[cfg(test)]
+mod tests;

@@ -287,6 +287,47 @@ fn plot_draws_runs_of_different_lengths_and_counts_distinct_seeds() {
     assert!(longest >= 4, "no curve in the panel:\n{text}");
     let table = String::from_utf8(plot.stdout).unwrap();
     assert!(table.lines().any(|l| l.starts_with("| inverted_double_pendulum | td3 | 1 |")), "one distinct seed:\n{table}");
+    // The legend sits beside the panel (one panel of 720 px), and the figure says how its bands
+    // summarise the seeds.
+    assert!(text.starts_with("<svg width=\"1060\""), "{}", &text[..80]);
+    let legend = text.split("<text").find(|t| t.contains("td3  (1 seed)")).unwrap_or_else(|| panic!("no legend entry:\n{text}"));
+    let x: f64 = legend.split("x=\"").nth(1).unwrap().split('"').next().unwrap().parse().unwrap();
+    assert!(x > 720.0, "the legend is outside the panel: x = {x}");
+    let words: Vec<&str> = text.split("<text").skip(1).flat_map(|t| t.split_once('>').unwrap().1.split("</text>").next().unwrap().split_whitespace()).collect();
+    assert!(words.join(" ").contains("Band: mean ± 1 sample standard deviation (n − 1) over seeds"), "the convention is named: {words:?}");
+}
+
+/// `progress.csv` as d2pc wrote it before one column per metric: the metrics packed into one
+/// `metrics` column as `name=value;…`.
+fn to_old_layout(text: &str) -> String {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let mut out = format!("{},metrics\n", header[..8].join(","));
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        let packed: Vec<String> = header[8..].iter().zip(&cells[8..]).filter(|(_, v)| !v.is_empty()).map(|(k, v)| format!("{k}={v}")).collect();
+        out += &format!("{},{}\n", cells[..8].join(","), packed.join(";"));
+    }
+    out
+}
+
+#[test]
+fn a_run_folder_of_the_old_progress_layout_plots_and_resumes_exactly() {
+    let whole = tmp("old-layout-whole");
+    run_ok(&train_args(&whole, "1500"));
+    let dir = tmp("old-layout");
+    run_killed_at(&train_args(&dir, "1500"), "step", 1200);
+    let progress = dir.join("progress.csv");
+    let old = to_old_layout(&std::fs::read_to_string(&progress).unwrap());
+    assert!(old.contains(";actor_loss=") || old.contains(",actor_loss="), "{old}");
+    std::fs::write(&progress, &old).unwrap();
+    let plot = d2pc().args(["plot", dir.to_str().unwrap(), "-o", dir.join("curves.svg").to_str().unwrap(), "--table"]).output().unwrap();
+    assert!(plot.status.success(), "{}", stderr(&plot));
+    let last_mean = old.lines().last().unwrap().split(',').nth(4).unwrap().parse::<f64>().unwrap();
+    assert!(String::from_utf8(plot.stdout).unwrap().contains(&format!("| {last_mean:.1} |")), "the old file's evaluations are read");
+    let err = resume_ok(&dir);
+    assert!(err.contains("rewritten with one column per metric"), "{err}");
+    assert_eq!(deterministic_rows(&dir), deterministic_rows(&whole), "the resumed run, its old rows converted, is the uninterrupted one");
 }
 
 #[test]

@@ -29,11 +29,16 @@ fn killed_and_resumed_run_matches_the_uninterrupted_one() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(deterministic_rows(&killed), deterministic_rows(&whole));
     assert_eq!(deterministic_rows(&whole).len(), 12);
+    // One column per metric of the algorithm (TD3's two), the same header in every run of it.
+    let progress = std::fs::read_to_string(whole.join("progress.csv")).unwrap();
+    assert_eq!(progress.lines().next().unwrap(), "step,wall_s,episodes,episode_return,eval_mean,eval_std,eval_sampled_mean,updates_per_s,critic_loss,actor_loss");
+    let last: Vec<&str> = progress.lines().last().unwrap().split(',').collect();
+    assert!(last[8].parse::<f64>().is_ok(), "the critic's loss is a number of its own: {last:?}");
 
     // eval reads the last checkpoint, named by the run folder or its checkpoints folder, and
     // writes nothing: a row past the checkpoint (as a run still training has) stays.
     let mut progress = std::fs::read_to_string(whole.join("progress.csv")).unwrap();
-    progress.push_str("3250,0,0,0,0,0,,0,\n");
+    progress.push_str("3250,0,0,0,0,0,,0,,\n");
     std::fs::write(whole.join("progress.csv"), &progress).unwrap();
     let before = snapshot(&whole);
     let eval = |path: &Path| {
@@ -47,6 +52,31 @@ fn killed_and_resumed_run_matches_the_uninterrupted_one() {
     assert!(lengths.len() == 2 && lengths.iter().all(|&l| (1..=1000).contains(&l)), "{v}");
     assert_eq!(eval(&whole.join("checkpoints")), v);
     assert!(snapshot(&whole) == before, "eval changed the run folder");
+}
+
+#[test]
+fn tasks_and_algorithms_are_listed_once_and_a_typo_gets_the_closest_name() {
+    let dir = tmp("typos");
+    for (args, typo, closest) in [(["--env", "hoper", "--algo", "sd2pc"], "hoper", "hopper"), (["--env", "hopper", "--algo", "sd2p"], "sd2p", "sd2pc")] {
+        let out = d2pc().arg("train").args(args).args(["--run-dir", dir.to_str().unwrap()]).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(&format!("invalid value '{typo}'")), "{err}");
+        assert!(err.contains(&format!("a similar value exists: '{closest}'")), "{err}");
+        assert!(!dir.exists());
+    }
+    for command in [&["train"][..], &["sim"], &["bench", "update"], &["bench", "sim"], &["bench", "env"], &["sweep"]] {
+        let out = d2pc().args(command).arg("-h").output().unwrap();
+        let help = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(help.matches("inverted_double_pendulum").count(), 1, "{command:?}: the tasks are listed once:\n{help}");
+        assert!(help.contains("Gymnasium id"), "{command:?}: {help}");
+    }
+    let help = String::from_utf8(d2pc().args(["train", "-h"]).output().unwrap().stdout).unwrap();
+    assert_eq!(help.matches("td3_dq").count(), 1, "the algorithms are listed once:\n{help}");
+    // A Gymnasium id names the task and its version; the run's config.toml keeps it.
+    let v4 = tmp("v4");
+    let out = d2pc().args(["train", "--env", "Hopper-v4", "--algo", "td3", "--print-config"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stdout).lines().any(|l| l.starts_with("env = \"Hopper-v4\"")), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!v4.exists());
 }
 
 #[test]

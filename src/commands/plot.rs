@@ -152,17 +152,19 @@ type Groups<'a> = BTreeMap<&'a str, BTreeMap<&'static str, Vec<&'a Curve>>>;
 
 /// One panel's size in pixels; the panels sit three to a row.
 const PANEL: (u32, u32) = (720, 500);
-/// The width of the legend beside the panels, and the height of the note under them.
-const LEGEND_WIDTH: u32 = 320;
-const NOTE_HEIGHT: u32 = 48;
+/// The width of the legend beside the panels.
+const LEGEND_WIDTH: u32 = 340;
 /// Text sizes in pixels: panel titles, axis descriptions, tick labels, the legend and the note.
-const TITLE_SIZE: u32 = 30;
-const AXIS_SIZE: u32 = 24;
-const TICK_SIZE: u32 = 20;
-const LEGEND_SIZE: u32 = 24;
-const NOTE_SIZE: u32 = 20;
+const TITLE_SIZE: u32 = 32;
+const AXIS_SIZE: u32 = 26;
+const TICK_SIZE: u32 = 22;
+const LEGEND_SIZE: u32 = 26;
+const NOTE_SIZE: u32 = 22;
+/// The note's margins and line height.
+const NOTE_MARGIN: u32 = 24;
+const NOTE_LINE: u32 = NOTE_SIZE * 3 / 2;
 /// How the curves summarise the seeds: written under the panels.
-const CONVENTION: &str = "Line: mean over seeds. Band: mean ± 1 sample standard deviation (n − 1) over seeds, none where a step has one seed.";
+const CONVENTION: &str = "Line: mean over seeds. Band: mean ± 1 sample standard deviation (n − 1) over seeds; none where a step has one seed.";
 /// A colour per algorithm, in the registry's order (Tableau 10: distinct on white, none pale).
 const COLOURS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
@@ -177,10 +179,33 @@ const COLOURS: [RGBColor; 10] = [
     RGBColor(23, 190, 207),
 ];
 
+fn font(size: u32) -> FontDesc<'static> {
+    ("sans-serif", size).into_font()
+}
+
+/// The note on the bands in lines that fit a figure `width` pixels wide.
+fn note_lines(width: u32) -> Vec<String> {
+    let fits = |line: &str| font(NOTE_SIZE).box_size(line).is_ok_and(|(w, _)| w + 2 * NOTE_MARGIN <= width);
+    let mut lines: Vec<String> = Vec::new();
+    for word in CONVENTION.split(' ') {
+        match lines.last_mut() {
+            Some(line) if fits(&format!("{line} {word}")) => *line = format!("{line} {word}"),
+            _ => lines.push(word.to_string()),
+        }
+    }
+    lines
+}
+
+/// The height of the note under the panels of a figure `width` pixels wide.
+fn note_height(width: u32) -> u32 {
+    note_lines(width).len() as u32 * NOTE_LINE + NOTE_MARGIN
+}
+
 /// The figure's size for `tasks` panels: the panels, the legend beside them and the note below.
 fn figure_size(tasks: usize) -> (u32, u32) {
     let (cols, rows) = (tasks.min(3) as u32, tasks.div_ceil(3) as u32);
-    (cols * PANEL.0 + LEGEND_WIDTH, rows * PANEL.1 + NOTE_HEIGHT)
+    let width = cols * PANEL.0 + LEGEND_WIDTH;
+    (width, rows * PANEL.1 + note_height(width))
 }
 
 /// The same colour for an algorithm in every panel and every figure.
@@ -200,17 +225,22 @@ where
 {
     root.fill(&WHITE).map_err(draw_error)?;
     let (width, height) = root.dim_in_pixel();
-    let (upper, note) = root.split_vertically(height - NOTE_HEIGHT);
+    let (upper, note) = root.split_vertically(height - note_height(width));
     let (plots, legend) = upper.split_horizontally(width - LEGEND_WIDTH);
     let panels = plots.split_evenly((groups.len().div_ceil(3), groups.len().min(3)));
-    let font = |size: u32| ("sans-serif", size).into_font();
     let left_centred = |size: u32| font(size).into_text_style(&root).pos(Pos::new(HPos::Left, VPos::Center));
     for (panel, (task, algos)) in panels.iter().zip(groups) {
         let series: Vec<(AlgoId, Vec<(f64, f64, Option<f64>)>)> = algos.values().map(|c| (c[0].algo, aggregate(c))).collect();
         let points = || series.iter().flat_map(|(_, s)| s.iter());
         let xmax = points().map(|p| p.0).fold(1.0, f64::max);
         let (ymin, ymax) = points().flat_map(|p| [p.1 - p.2.unwrap_or(0.0), p.1 + p.2.unwrap_or(0.0)]).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
-        let (ymin, ymax) = if ymin.is_finite() && ymax > ymin { (ymin, ymax) } else { (ymin.min(0.0), ymin.max(0.0) + 1.0) };
+        let (ymin, ymax) = match (ymin, ymax) {
+            (lo, hi) if lo.is_finite() && hi > lo => (lo, hi),
+            (flat, _) if flat.is_finite() => (flat - 1.0, flat + 1.0),
+            _ => (0.0, 1.0),
+        };
+        let pad = 0.05 * (ymax - ymin); // the curves clear the axes
+        let (ymin, ymax) = (ymin - pad, ymax + pad);
         let mut chart = ChartBuilder::on(panel)
             .caption(*task, font(TITLE_SIZE))
             .margin(16)
@@ -255,7 +285,10 @@ where
         legend.draw(&PathElement::new(vec![(12, y), (56, y)], colour(*algo).stroke_width(4))).map_err(draw_error)?;
         legend.draw(&Text::new(label, (68, y), left_centred(LEGEND_SIZE))).map_err(draw_error)?;
     }
-    note.draw(&Text::new(CONVENTION, (24, (NOTE_HEIGHT / 2) as i32), left_centred(NOTE_SIZE))).map_err(draw_error)?;
+    for (i, line) in note_lines(width).into_iter().enumerate() {
+        let y = (i as u32 * NOTE_LINE + NOTE_LINE / 2) as i32;
+        note.draw(&Text::new(line, (NOTE_MARGIN as i32, y), left_centred(NOTE_SIZE))).map_err(draw_error)?;
+    }
     root.present().map_err(draw_error)?;
     Ok(())
 }
@@ -268,5 +301,21 @@ fn step_label(x: f64) -> String {
         format!("{}k", x / 1e3)
     } else {
         format!("{x:.0}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bands_are_the_sample_standard_deviation_over_the_runs_that_reached_a_step() {
+        let curve = |seed, points: Vec<(u64, f64)>| Curve { env: "hopper".into(), algo: AlgoId::Td3, seed, points };
+        let (a, b) = (curve(0, vec![(100, 1.0), (200, 5.0)]), curve(1, vec![(100, 3.0)]));
+        let at = aggregate(&[&a, &b]);
+        assert_eq!(at[0].0, 100.0);
+        assert_eq!(at[0].1, 2.0);
+        assert!((at[0].2.unwrap() - 2f64.sqrt()).abs() < 1e-12, "the sample deviation of 1 and 3 is √2 (the population one is 1): {at:?}");
+        assert_eq!((at[1].1, at[1].2), (5.0, None), "one run: no band");
     }
 }
