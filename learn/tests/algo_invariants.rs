@@ -16,6 +16,14 @@ fn small() -> CommonConfig {
     CommonConfig { hidden: vec![32, 32], batch_size: 32, ..CommonConfig::default() }
 }
 
+/// `algo`'s defaults on the Hopper with small networks (its own critic learning rate kept).
+fn small_config(algo: AlgoId) -> AlgoConfig {
+    let mut cfg = AlgoConfig::for_task(algo, "hopper");
+    let lr = cfg.common().critic_lr;
+    *cfg.common_mut() = CommonConfig { critic_lr: lr, ..small() };
+    cfg
+}
+
 fn batch(obs_dim: usize, act_dim: usize, seed: u64) -> Batch {
     let mut r = rng(seed);
     let mut buf = ReplayBuffer::new(obs_dim, act_dim, 256).unwrap();
@@ -82,9 +90,7 @@ fn save_load_round_trip_restores_every_algorithm() {
     let dir = std::env::temp_dir().join(format!("d2pc-agents-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     for algo in AlgoId::ALL {
-        let mut cfg = AlgoConfig::for_task(algo, "hopper");
-        let lr = cfg.common().critic_lr;
-        *cfg.common_mut() = CommonConfig { critic_lr: lr, ..small() };
+        let cfg = small_config(algo);
         let mut r = seeded(7);
         let mut a = cfg.build(6, 2, &mut r).unwrap();
         let b = batch(6, 2, 8);
@@ -140,11 +146,8 @@ fn paper_learning_rates_per_task() {
 #[test]
 fn every_metric_an_update_reports_is_a_column_of_the_registry_in_its_order() {
     for algo in AlgoId::ALL {
-        let mut cfg = AlgoConfig::for_task(algo, "hopper");
-        let lr = cfg.common().critic_lr;
-        *cfg.common_mut() = CommonConfig { critic_lr: lr, ..small() };
         let mut r = seeded(3);
-        let mut agent = cfg.build(6, 2, &mut r).unwrap();
+        let mut agent = small_config(algo).build(6, 2, &mut r).unwrap();
         let b = batch(6, 2, 4);
         let columns = algo.metrics();
         let mut seen = std::collections::BTreeSet::new();
