@@ -7,6 +7,10 @@ deterministic policy in `gymnasium.make(<gym_id>)` and prints one JSON line: the
 episode its length, its mean `x_velocity` and the first three coordinates of its last `qpos` (for
 the planar tasks the torso's x, height and pitch: which healthy bound ended it).
 
+Every policy kind an agent exports is read (`PolicyKind` in learn/src/algos/portable.rs says what
+each means; an algorithm with a new kind adds it there and in `make_policy` here), from the files of
+any d2pc version so far.
+
 Usage: python scripts/eval_in_mujoco.py <run dir> [--episodes 10] [--seed 0]
 Versions pinned in scripts/requirements.txt.
 """

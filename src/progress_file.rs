@@ -12,7 +12,8 @@ use std::path::Path;
 pub const PROGRESS: &str = "progress.csv";
 
 /// The columns of [`Row`], in its order.
-const ROW_COLUMNS: [&str; 8] = ["step", "wall_s", "episodes", "episode_return", "eval_mean", "eval_std", "eval_sampled_mean", "updates_per_s"];
+const ROW_COLUMNS: [&str; 8] =
+    ["step", "wall_s", "episodes", "episode_return", "eval_mean", "eval_std", "eval_sampled_mean", "updates_per_s"];
 
 /// The column of the old layout that packed the metrics.
 const PACKED_METRICS: &str = "metrics";
@@ -141,7 +142,8 @@ pub fn read(path: &Path, algo: AlgoId) -> Result<Option<Progress>> {
         let record = result.map_err(|e| line(&e))?;
         let row: Row = record.deserialize(Some(&headers)).map_err(|e| line(&e))?;
         let cells = record.iter().skip(ROW_COLUMNS.len());
-        let metrics = if old_layout { unpack_metrics(algo, record.get(ROW_COLUMNS.len()).unwrap_or("")) } else { cells.map(parse_cell).collect() };
+        let metrics =
+            if old_layout { unpack_metrics(algo, record.get(ROW_COLUMNS.len()).unwrap_or("")) } else { cells.map(parse_cell).collect() };
         records.push(Record { row, metrics: metrics.map_err(|e| line(&e))? });
     }
     Ok(Some(Progress { records, cut, old_layout }))
@@ -161,7 +163,10 @@ fn unpack_metrics(algo: AlgoId, packed: &str) -> Result<Vec<Option<Fixed<6>>>> {
     let mut metrics = vec![None; columns.len()];
     for pair in packed.split(';').filter(|p| !p.is_empty()) {
         let (name, value) = pair.split_once('=').ok_or_else(|| anyhow!("`{pair}` in the metrics column is not name=value"))?;
-        let i = columns.iter().position(|c| *c == name).ok_or_else(|| anyhow!("`{name}` is not a metric of {} (its metrics: {})", algo.name(), columns.join(", ")))?;
+        let i = columns
+            .iter()
+            .position(|c| *c == name)
+            .ok_or_else(|| anyhow!("`{name}` is not a metric of {} (its metrics: {})", algo.name(), columns.join(", ")))?;
         metrics[i] = parse_cell(value)?;
     }
     Ok(metrics)
@@ -214,7 +219,10 @@ mod tests {
     fn a_row_has_one_column_per_metric_of_the_algorithm_with_fixed_decimals() {
         let record = Record::new(AlgoId::Td3, row(250), &vec![("critic_loss", 0.1234567)]).unwrap();
         assert_eq!(String::from_utf8(record.to_line().unwrap()).unwrap(), "250,12.3,7,NaN,-1.235,0.500,,100.0,0.123457,\n");
-        assert_eq!(String::from_utf8(header_line(AlgoId::Td3).unwrap()).unwrap(), "step,wall_s,episodes,episode_return,eval_mean,eval_std,eval_sampled_mean,updates_per_s,critic_loss,actor_loss\n");
+        assert_eq!(
+            String::from_utf8(header_line(AlgoId::Td3).unwrap()).unwrap(),
+            "step,wall_s,episodes,episode_return,eval_mean,eval_std,eval_sampled_mean,updates_per_s,critic_loss,actor_loss\n"
+        );
         let err = Record::new(AlgoId::Td3, row(250), &vec![("qd_loss", 1.0)]).unwrap_err().to_string();
         assert!(err.contains("qd_loss") && err.contains("critic_loss"), "{err}");
     }

@@ -253,7 +253,8 @@ mod tests {
     fn the_task_is_read_from_either_form_of_old_config_files_and_written_as_it_parses_back() {
         let text = toml::to_string(&RunConfig::protocol(hopper(), AlgoId::Td3, 0)).unwrap();
         assert!(text.starts_with("env = \"hopper\"\n"), "{text}");
-        for (given, version, written) in [("hopper", sim::GymVersion::V5, "hopper"), ("Hopper-v5", sim::GymVersion::V5, "hopper"), ("Hopper-v4", sim::GymVersion::V4, "Hopper-v4")] {
+        use sim::GymVersion::{V4, V5};
+        for (given, version, written) in [("hopper", V5, "hopper"), ("Hopper-v5", V5, "hopper"), ("Hopper-v4", V4, "Hopper-v4")] {
             let cfg: RunConfig = toml::from_str(&text.replace("env = \"hopper\"", &format!("env = \"{given}\""))).unwrap();
             assert_eq!(cfg.env.0, TaskSpec { task: sim::TaskId::Hopper, version }, "{given}");
             assert!(toml::to_string(&cfg).unwrap().starts_with(&format!("env = \"{written}\"\n")), "{given}");

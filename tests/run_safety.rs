@@ -293,8 +293,12 @@ fn plot_draws_runs_of_different_lengths_and_counts_distinct_seeds() {
     let legend = text.split("<text").find(|t| t.contains("td3  (1 seed)")).unwrap_or_else(|| panic!("no legend entry:\n{text}"));
     let x: f64 = legend.split("x=\"").nth(1).unwrap().split('"').next().unwrap().parse().unwrap();
     assert!(x > 720.0, "the legend is outside the panel: x = {x}");
-    let words: Vec<&str> = text.split("<text").skip(1).flat_map(|t| t.split_once('>').unwrap().1.split("</text>").next().unwrap().split_whitespace()).collect();
-    assert!(words.join(" ").contains("Band: mean ± 1 sample standard deviation (n − 1) over seeds"), "the convention is named: {words:?}");
+    fn content(t: &str) -> &str {
+        t.split_once('>').unwrap().1.split("</text>").next().unwrap()
+    }
+    let words: Vec<&str> = text.split("<text").skip(1).flat_map(|t| content(t).split_whitespace()).collect();
+    let convention = "Band: mean ± 1 sample standard deviation (n − 1) over seeds";
+    assert!(words.join(" ").contains(convention), "the convention is named: {words:?}");
 }
 
 /// `progress.csv` as d2pc wrote it before one column per metric: the metrics packed into one
@@ -305,7 +309,8 @@ fn to_old_layout(text: &str) -> String {
     let mut out = format!("{},metrics\n", header[..8].join(","));
     for line in lines {
         let cells: Vec<&str> = line.split(',').collect();
-        let packed: Vec<String> = header[8..].iter().zip(&cells[8..]).filter(|(_, v)| !v.is_empty()).map(|(k, v)| format!("{k}={v}")).collect();
+        let metrics = header[8..].iter().zip(&cells[8..]).filter(|(_, v)| !v.is_empty());
+        let packed: Vec<String> = metrics.map(|(k, v)| format!("{k}={v}")).collect();
         out += &format!("{},{}\n", cells[..8].join(","), packed.join(";"));
     }
     out

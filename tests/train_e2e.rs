@@ -31,7 +31,8 @@ fn killed_and_resumed_run_matches_the_uninterrupted_one() {
     assert_eq!(deterministic_rows(&whole).len(), 12);
     // One column per metric of the algorithm (TD3's two), the same header in every run of it.
     let progress = std::fs::read_to_string(whole.join("progress.csv")).unwrap();
-    assert_eq!(progress.lines().next().unwrap(), "step,wall_s,episodes,episode_return,eval_mean,eval_std,eval_sampled_mean,updates_per_s,critic_loss,actor_loss");
+    let header = "step,wall_s,episodes,episode_return,eval_mean,eval_std,eval_sampled_mean,updates_per_s,critic_loss,actor_loss";
+    assert_eq!(progress.lines().next().unwrap(), header);
     let last: Vec<&str> = progress.lines().last().unwrap().split(',').collect();
     assert!(last[8].parse::<f64>().is_ok(), "the critic's loss is a number of its own: {last:?}");
 
@@ -57,7 +58,8 @@ fn killed_and_resumed_run_matches_the_uninterrupted_one() {
 #[test]
 fn tasks_and_algorithms_are_listed_once_and_a_typo_gets_the_closest_name() {
     let dir = tmp("typos");
-    for (args, typo, closest) in [(["--env", "hoper", "--algo", "sd2pc"], "hoper", "hopper"), (["--env", "hopper", "--algo", "sd2p"], "sd2p", "sd2pc")] {
+    let typos = [(["--env", "hoper", "--algo", "sd2pc"], "hoper", "hopper"), (["--env", "hopper", "--algo", "sd2p"], "sd2p", "sd2pc")];
+    for (args, typo, closest) in typos {
         let out = d2pc().arg("train").args(args).args(["--run-dir", dir.to_str().unwrap()]).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success() && err.contains(&format!("invalid value '{typo}'")), "{err}");
@@ -75,7 +77,8 @@ fn tasks_and_algorithms_are_listed_once_and_a_typo_gets_the_closest_name() {
     // A Gymnasium id names the task and its version; the run's config.toml keeps it.
     let v4 = tmp("v4");
     let out = d2pc().args(["train", "--env", "Hopper-v4", "--algo", "td3", "--print-config"]).output().unwrap();
-    assert!(String::from_utf8_lossy(&out.stdout).lines().any(|l| l.starts_with("env = \"Hopper-v4\"")), "{}", String::from_utf8_lossy(&out.stderr));
+    let listing = String::from_utf8_lossy(&out.stdout);
+    assert!(listing.lines().any(|l| l.starts_with("env = \"Hopper-v4\"")), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(!v4.exists());
 }
 

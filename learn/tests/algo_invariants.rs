@@ -154,7 +154,8 @@ fn every_metric_an_update_reports_is_a_column_of_the_registry_in_its_order() {
         // Four updates: the delayed actors (every second update) report their loss in two.
         for _ in 0..4 {
             let metrics = agent.update(&b, &mut r).unwrap();
-            let positions: Vec<usize> = metrics.iter().map(|(name, _)| columns.iter().position(|c| c == name).unwrap_or_else(|| panic!("{algo:?}: `{name}` is not in {columns:?}"))).collect();
+            let column = |name: &str| columns.iter().position(|c| *c == name).unwrap_or_else(|| panic!("{algo:?}: no column `{name}`"));
+            let positions: Vec<usize> = metrics.iter().map(|(name, _)| column(name)).collect();
             assert!(positions.windows(2).all(|w| w[0] < w[1]), "{algo:?}: {metrics:?} is not in the order of {columns:?}");
             seen.extend(metrics.iter().map(|(name, _)| *name));
         }

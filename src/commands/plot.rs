@@ -164,7 +164,8 @@ const NOTE_SIZE: u32 = 22;
 const NOTE_MARGIN: u32 = 24;
 const NOTE_LINE: u32 = NOTE_SIZE * 3 / 2;
 /// How the curves summarise the seeds: written under the panels.
-const CONVENTION: &str = "Line: mean over seeds. Band: mean ± 1 sample standard deviation (n − 1) over seeds; none where a step has one seed.";
+const CONVENTION: &str =
+    "Line: mean over seeds. Band: mean ± 1 sample standard deviation (n − 1) over seeds; none where a step has one seed.";
 /// A colour per algorithm, in the registry's order (Tableau 10: distinct on white, none pale).
 const COLOURS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
@@ -233,7 +234,8 @@ where
         let series: Vec<(AlgoId, Vec<(f64, f64, Option<f64>)>)> = algos.values().map(|c| (c[0].algo, aggregate(c))).collect();
         let points = || series.iter().flat_map(|(_, s)| s.iter());
         let xmax = points().map(|p| p.0).fold(1.0, f64::max);
-        let (ymin, ymax) = points().flat_map(|p| [p.1 - p.2.unwrap_or(0.0), p.1 + p.2.unwrap_or(0.0)]).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        let ends = points().flat_map(|p| [p.1 - p.2.unwrap_or(0.0), p.1 + p.2.unwrap_or(0.0)]);
+        let (ymin, ymax) = ends.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
         let (ymin, ymax) = match (ymin, ymax) {
             (lo, hi) if lo.is_finite() && hi > lo => (lo, hi),
             (flat, _) if flat.is_finite() => (flat - 1.0, flat + 1.0),
@@ -315,7 +317,7 @@ mod tests {
         let at = aggregate(&[&a, &b]);
         assert_eq!(at[0].0, 100.0);
         assert_eq!(at[0].1, 2.0);
-        assert!((at[0].2.unwrap() - 2f64.sqrt()).abs() < 1e-12, "the sample deviation of 1 and 3 is √2 (the population one is 1): {at:?}");
+        assert!((at[0].2.unwrap() - 2f64.sqrt()).abs() < 1e-12, "the sample deviation of 1 and 3 is √2 (not 1): {at:?}");
         assert_eq!((at[1].1, at[1].2), (5.0, None), "one run: no band");
     }
 }

@@ -9,7 +9,8 @@ use std::process::Command;
 /// Options of `d2pc sweep`.
 #[derive(Args)]
 pub struct SweepArgs {
-    #[arg(long, help = concat!(crate::cli::task_help!(), " Comma-separated."), value_parser = crate::cli::TaskSpecParser, value_delimiter = ',', required = true)]
+    #[arg(long, help = concat!(crate::cli::task_help!(), " Comma-separated."), value_parser = crate::cli::TaskSpecParser)]
+    #[arg(value_delimiter = ',', required = true)]
     pub envs: Vec<sim::TaskSpec>,
     /// Algorithms, comma-separated.
     #[arg(long, value_delimiter = ',', required = true)]
@@ -53,7 +54,9 @@ pub fn run(args: SweepArgs) -> Result<()> {
         for a in args.algos.iter().map(|a| a.name()) {
             for &s in &seeds {
                 let dir = args.out.join(format!("{e}-{a}-seed{s}"));
-                let mut cmd: Vec<String> = vec!["train".into(), "--env".into(), e.clone(), "--algo".into(), a.into(), "--seed".into(), s.to_string(), "--run-dir".into(), dir.display().to_string()];
+                let mut cmd: Vec<String> = vec!["train".into(), "--env".into(), e.clone(), "--algo".into(), a.into()];
+                cmd.extend(["--seed".into(), s.to_string()]);
+                cmd.extend(["--run-dir".into(), dir.display().to_string()]);
                 cmd.extend(args.train_args.iter().cloned());
                 grid.push(cmd);
             }

@@ -23,7 +23,8 @@ fn whole_number(s: &str) -> Result<u64, String> {
 /// the paper's protocol, the `--config` file, the options given here, `--set`.
 #[derive(Args)]
 pub struct TrainArgs {
-    #[arg(long, help = concat!(crate::cli::task_help!(), " Required unless --config names it."), value_parser = crate::cli::TaskSpecParser, required_unless_present_any = ["resume", "config"])]
+    #[arg(long, help = concat!(crate::cli::task_help!(), " Required unless --config names it."), value_parser = crate::cli::TaskSpecParser)]
+    #[arg(required_unless_present_any = ["resume", "config"])]
     pub env: Option<sim::TaskSpec>,
     /// Algorithm. Required unless --config names it.
     #[arg(long, required_unless_present_any = ["resume", "config"])]

@@ -53,7 +53,9 @@ fn forward(tensors: &HashMap<String, (Vec<usize>, Vec<f64>)>, name: &str, spec: 
         let (_, b) = &tensors[&format!("{name}.{l}.bias")];
         assert_eq!(shape[1], x.len(), "{name}.{l}");
         let act = if l + 1 == layers { spec["output_activation"].as_str().unwrap() } else { spec["hidden_activation"].as_str().unwrap() };
-        x = (0..shape[0]).map(|o| activation(act, b[o] + w[o * shape[1]..(o + 1) * shape[1]].iter().zip(&x).map(|(w, x)| w * x).sum::<f64>())).collect();
+        x = (0..shape[0])
+            .map(|o| activation(act, b[o] + w[o * shape[1]..(o + 1) * shape[1]].iter().zip(&x).map(|(w, x)| w * x).sum::<f64>()))
+            .collect();
     }
     x
 }
@@ -84,7 +86,11 @@ fn actions_of_the_file(policy: &Value, tensors: &HashMap<String, (Vec<usize>, Ve
         "qpc_mixture" => {
             let beta = policy["beta"].as_f64().unwrap();
             let actor = net("actor");
-            bins("qd").into_iter().zip(actor).map(|(cs, p)| cs.into_iter().map(|c| (beta * c + (1.0 - beta) * p).clamp(-1.0, 1.0)).collect()).collect()
+            bins("qd")
+                .into_iter()
+                .zip(actor)
+                .map(|(cs, p)| cs.into_iter().map(|c| (beta * c + (1.0 - beta) * p).clamp(-1.0, 1.0)).collect())
+                .collect()
         }
         "tanh_actor" => net("actor").into_iter().map(|a| vec![a]).collect(),
         "sac_mean" => {
@@ -99,8 +105,18 @@ fn actions_of_the_file(policy: &Value, tensors: &HashMap<String, (Vec<usize>, Ve
 fn the_exported_policy_files_act_as_the_agent_for_every_algorithm() {
     let hopper = sim::TaskSpec::parse("hopper").unwrap();
     for algo in learn::algos::AlgoId::ALL {
-        let mut settings: Vec<String> =
-            ["steps=400", "warmup_steps=200", "eval_every=400", "eval_episodes=1", "checkpoint_every=400", "buffer_capacity=1000", "hidden=[32, 32]", "batch_size=32"].map(String::from).to_vec();
+        let mut settings: Vec<String> = [
+            "steps=400",
+            "warmup_steps=200",
+            "eval_every=400",
+            "eval_episodes=1",
+            "checkpoint_every=400",
+            "buffer_capacity=1000",
+            "hidden=[32, 32]",
+            "batch_size=32",
+        ]
+        .map(String::from)
+        .to_vec();
         if algo == learn::algos::AlgoId::Qpc {
             // β decays from the first step, to about 0.5 at the export: the mixture is exercised.
             settings.extend(["t_beta=0", "beta_decay=0.99"].map(String::from));
@@ -113,7 +129,10 @@ fn the_exported_policy_files_act_as_the_agent_for_every_algorithm() {
 
         let policy: Value = serde_json::from_slice(&std::fs::read(dir.join("checkpoints/policy.json")).unwrap()).unwrap();
         let tensors = read_safetensors(&std::fs::read(dir.join("checkpoints").join(policy["weights"].as_str().unwrap())).unwrap());
-        assert_eq!((policy["algo"].as_str(), policy["gym_id"].as_str(), policy["step"].as_u64()), (Some(algo.name()), Some("Hopper-v5"), Some(400)));
+        assert_eq!(
+            (policy["algo"].as_str(), policy["gym_id"].as_str(), policy["step"].as_u64()),
+            (Some(algo.name()), Some("Hopper-v5"), Some(400))
+        );
         if algo == learn::algos::AlgoId::Qpc {
             let beta = policy["beta"].as_f64().unwrap();
             assert!((0.5..0.6).contains(&beta), "β = {beta}");
@@ -125,7 +144,10 @@ fn the_exported_policy_files_act_as_the_agent_for_every_algorithm() {
             let allowed = actions_of_the_file(&policy, &tensors, &obs.iter().map(|&x| x as f64).collect::<Vec<_>>());
             assert_eq!(act.len(), allowed.len(), "{algo:?}");
             for (m, (a, options)) in act.iter().zip(&allowed).enumerate() {
-                assert!(options.iter().any(|o| (*a as f64 - o).abs() <= 1e-5), "{algo:?}, observation {i}, dimension {m}: the agent acts {a}, the files {options:?}");
+                assert!(
+                    options.iter().any(|o| (*a as f64 - o).abs() <= 1e-5),
+                    "{algo:?}, observation {i}, dimension {m}: the agent acts {a}, the files {options:?}"
+                );
             }
         }
         std::fs::remove_dir_all(&dir).unwrap();

@@ -86,7 +86,16 @@ impl<'a> PortablePolicy<'a> {
         let networks = self
             .networks
             .iter()
-            .map(|(name, net)| (*name, NetworkSpec { sizes: net.sizes().to_vec(), hidden_activation: net.hidden_activation(), output_activation: net.output_activation() }))
+            .map(|(name, net)| {
+                (
+                    *name,
+                    NetworkSpec {
+                        sizes: net.sizes().to_vec(),
+                        hidden_activation: net.hidden_activation(),
+                        output_activation: net.output_activation(),
+                    },
+                )
+            })
             .collect();
         PolicySpec { kind: self.kind, networks, n_bins: self.n_bins, beta: self.beta }
     }
