@@ -57,19 +57,21 @@ pub enum BenchCommand {
 #[allow(clippy::needless_pass_by_value)]
 pub fn run(cmd: BenchCommand) -> Result<()> {
     match cmd {
-        BenchCommand::Update { algo, env, threads, updates } => bench_update(algo, env.task, threads, updates),
+        BenchCommand::Update { algo, env, threads, updates } => bench_update(algo, env, threads, updates),
         BenchCommand::Sim { env, steps, physics } => bench_sim(env.task, steps, physics),
         BenchCommand::Env { env, steps, physics } => bench_env(env, steps, physics),
     }
 }
 
-fn bench_update(algo: AlgoId, task: TaskId, threads: usize, updates: usize) -> Result<()> {
+fn bench_update(algo: AlgoId, spec: TaskSpec, threads: usize, updates: usize) -> Result<()> {
     if threads == 0 || updates == 0 {
         bail!("--threads and --updates must be positive (got {threads} and {updates})");
     }
-    let mut cfg = AlgoConfig::for_task(algo, task.name());
+    let mut cfg = AlgoConfig::for_task(algo, spec.task.name());
     cfg.common_mut().threads = threads;
-    let (od, ad) = (task.observation_dim(), task.action_dim());
+    // The sizes of the version asked for (v4's Ant observes no contact forces).
+    let env = sim::make(&spec.name())?;
+    let (od, ad) = (env.observation_dim(), env.action_dim());
     let mut rng = seeded(0);
     let mut agent = cfg.build(od, ad, &mut rng)?;
     let mut buffer = ReplayBuffer::new(od, ad, 10_000)?;
@@ -91,7 +93,7 @@ fn bench_update(algo: AlgoId, task: TaskId, threads: usize, updates: usize) -> R
         agent.update(&batch, &mut rng)?;
     }
     let rate = updates as f64 / start.elapsed().as_secs_f64();
-    println!("{}", serde_json::json!({ "algo": algo.name(), "task": task.name(), "threads": threads, "updates_per_s": (rate * 10.0).round() / 10.0 }));
+    println!("{}", serde_json::json!({ "algo": algo.name(), "task": spec.name(), "threads": threads, "updates_per_s": (rate * 10.0).round() / 10.0 }));
     Ok(())
 }
 
