@@ -250,6 +250,7 @@ impl AlgoId {
         })
     }
 }
+
 /// Learning rate of the paper's Tables 1–3: 3e-4 for Humanoid and Ant, 1e-3 otherwise.
 pub fn paper_learning_rate(task: &str) -> f64 {
     let t = task.to_ascii_lowercase();
