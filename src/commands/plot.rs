@@ -76,9 +76,12 @@ fn collect_runs(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-/// Mean and sample standard deviation (none for a single run) at each evaluated step, over the
-/// runs that reached it.
-fn aggregate(curves: &[&Curve]) -> Vec<(f64, f64, Option<f64>)> {
+/// An evaluated step, the mean over the runs that reached it and their sample standard deviation
+/// (none for a single run).
+type Point = (f64, f64, Option<f64>);
+
+/// The [`Point`] of each evaluated step of `curves`.
+fn aggregate(curves: &[&Curve]) -> Vec<Point> {
     let mut at: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
     for (s, v) in curves.iter().flat_map(|c| &c.points) {
         at.entry(*s).or_default().push(*v);
@@ -231,7 +234,7 @@ where
     let panels = plots.split_evenly((groups.len().div_ceil(3), groups.len().min(3)));
     let left_centred = |size: u32| font(size).into_text_style(&root).pos(Pos::new(HPos::Left, VPos::Center));
     for (panel, (task, algos)) in panels.iter().zip(groups) {
-        let series: Vec<(AlgoId, Vec<(f64, f64, Option<f64>)>)> = algos.values().map(|c| (c[0].algo, aggregate(c))).collect();
+        let series: Vec<(AlgoId, Vec<Point>)> = algos.values().map(|c| (c[0].algo, aggregate(c))).collect();
         let points = || series.iter().flat_map(|(_, s)| s.iter());
         let xmax = points().map(|p| p.0).fold(1.0, f64::max);
         let ends = points().flat_map(|p| [p.1 - p.2.unwrap_or(0.0), p.1 + p.2.unwrap_or(0.0)]);
@@ -266,7 +269,7 @@ where
             .map_err(draw_error)?;
         for (algo, s) in &series {
             let c = colour(*algo);
-            let sd = |p: &(f64, f64, Option<f64>)| p.2.unwrap_or(0.0);
+            let sd = |p: &Point| p.2.unwrap_or(0.0);
             let band: Vec<(f64, f64)> = s.iter().map(|p| (p.0, p.1 + sd(p))).chain(s.iter().rev().map(|p| (p.0, p.1 - sd(p)))).collect();
             chart.draw_series(std::iter::once(Polygon::new(band, c.mix(0.18)))).map_err(draw_error)?;
             chart.draw_series(LineSeries::new(s.iter().map(|p| (p.0, p.1)), c.stroke_width(3))).map_err(draw_error)?;
