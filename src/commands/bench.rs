@@ -6,7 +6,7 @@ use learn::algos::{AlgoConfig, AlgoId};
 use learn::replay_buffer::{Batch, ReplayBuffer};
 use learn::rng::seeded;
 use rand::Rng;
-use sim::TaskId;
+use sim::{TaskId, TaskSpec};
 use std::time::Instant;
 
 /// The benchmarks.
@@ -15,12 +15,11 @@ pub enum BenchCommand {
     /// Gradient updates per second of an algorithm at a task's sizes (batch 256, 256-256
     /// networks, the paper's defaults), on a replay buffer of random transitions.
     Update {
-        /// Algorithm: sd2pc, d3pc, qpc, d3pc_ca, td3_dq, sac, td3, ddpg.
+        /// Algorithm.
         #[arg(long)]
-        algo: String,
-        /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum (or a Gymnasium id).
-        #[arg(long)]
-        env: String,
+        algo: AlgoId,
+        #[arg(long, help = crate::cli::task_help!(), value_parser = crate::cli::TaskSpecParser)]
+        env: TaskSpec,
         /// Threads for the matrix products.
         #[arg(long, default_value_t = 1)]
         threads: usize,
@@ -31,26 +30,24 @@ pub enum BenchCommand {
     /// Physics steps per second of a task's model on one core, contacts active: uniform random
     /// controls, reset to the reference state every 1000 control steps.
     Sim {
-        /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum (or a Gymnasium id).
-        #[arg(long)]
-        env: String,
+        #[arg(long, help = crate::cli::task_help!(), value_parser = crate::cli::TaskSpecParser)]
+        env: TaskSpec,
         /// Physics steps to time.
         #[arg(long, default_value_t = 20_000)]
         steps: usize,
-        /// Physics backend: native (MuJoCo's formulation) or rapier.
+        /// Physics backend.
         #[arg(long, default_value = "native")]
         physics: sim::Physics,
     },
     /// Environment steps per second of a task (uniform random actions, reset on termination or
     /// truncation), one core.
     Env {
-        /// Task: hopper, walker2d, half_cheetah, ant, humanoid, inverted_double_pendulum (or a Gymnasium id).
-        #[arg(long)]
-        env: String,
+        #[arg(long, help = crate::cli::task_help!(), value_parser = crate::cli::TaskSpecParser)]
+        env: TaskSpec,
         /// Environment steps to time.
         #[arg(long, default_value_t = 5_000)]
         steps: usize,
-        /// Physics backend: native (MuJoCo's formulation) or rapier.
+        /// Physics backend.
         #[arg(long, default_value = "native")]
         physics: sim::Physics,
     },
@@ -60,21 +57,21 @@ pub enum BenchCommand {
 #[allow(clippy::needless_pass_by_value)]
 pub fn run(cmd: BenchCommand) -> Result<()> {
     match cmd {
-        BenchCommand::Update { algo, env, threads, updates } => bench_update(&algo, &env, threads, updates),
-        BenchCommand::Sim { env, steps, physics } => bench_sim(&env, steps, physics),
-        BenchCommand::Env { env, steps, physics } => bench_env(&env, steps, physics),
+        BenchCommand::Update { algo, env, threads, updates } => bench_update(algo, env, threads, updates),
+        BenchCommand::Sim { env, steps, physics } => bench_sim(env.task, steps, physics),
+        BenchCommand::Env { env, steps, physics } => bench_env(env, steps, physics),
     }
 }
 
-fn bench_update(algo: &str, env: &str, threads: usize, updates: usize) -> Result<()> {
-    let algo = AlgoId::parse(algo)?;
-    let task = TaskId::parse(env)?;
+fn bench_update(algo: AlgoId, spec: TaskSpec, threads: usize, updates: usize) -> Result<()> {
     if threads == 0 || updates == 0 {
         bail!("--threads and --updates must be positive (got {threads} and {updates})");
     }
-    let mut cfg = AlgoConfig::for_task(algo, task.name());
+    let mut cfg = AlgoConfig::for_task(algo, spec.task.name());
     cfg.common_mut().threads = threads;
-    let (od, ad) = (task.observation_dim(), task.action_dim());
+    // The sizes of the version asked for (v4's Ant observes no contact forces).
+    let env = sim::make(&spec.name())?;
+    let (od, ad) = (env.observation_dim(), env.action_dim());
     let mut rng = seeded(0);
     let mut agent = cfg.build(od, ad, &mut rng)?;
     let mut buffer = ReplayBuffer::new(od, ad, 10_000)?;
@@ -96,12 +93,11 @@ fn bench_update(algo: &str, env: &str, threads: usize, updates: usize) -> Result
         agent.update(&batch, &mut rng)?;
     }
     let rate = updates as f64 / start.elapsed().as_secs_f64();
-    println!("{}", serde_json::json!({ "algo": algo.name(), "task": task.name(), "threads": threads, "updates_per_s": (rate * 10.0).round() / 10.0 }));
+    println!("{}", serde_json::json!({ "algo": algo.name(), "task": spec.name(), "threads": threads, "updates_per_s": (rate * 10.0).round() / 10.0 }));
     Ok(())
 }
 
-fn bench_sim(env: &str, steps: usize, physics: sim::Physics) -> Result<()> {
-    let task = TaskId::parse(env)?;
+fn bench_sim(task: TaskId, steps: usize, physics: sim::Physics) -> Result<()> {
     if steps == 0 {
         bail!("--steps must be positive");
     }
@@ -129,12 +125,11 @@ fn bench_sim(env: &str, steps: usize, physics: sim::Physics) -> Result<()> {
     Ok(())
 }
 
-fn bench_env(env: &str, steps: usize, physics: sim::Physics) -> Result<()> {
-    let task = TaskId::parse(env)?;
+fn bench_env(spec: TaskSpec, steps: usize, physics: sim::Physics) -> Result<()> {
     if steps == 0 {
         bail!("--steps must be positive");
     }
-    let mut env = sim::make_on(task.name(), physics)?;
+    let mut env = sim::make_on(&spec.name(), physics)?;
     let (low, high) = (env.action_low(), env.action_high());
     let mut rng = seeded(0);
     env.reset(Some(0))?;
@@ -147,6 +142,6 @@ fn bench_env(env: &str, steps: usize, physics: sim::Physics) -> Result<()> {
         }
     }
     let rate = steps as f64 / start.elapsed().as_secs_f64();
-    println!("{}", serde_json::json!({ "task": task.name(), "physics": physics.name(), "env_steps_per_s": rate.round() }));
+    println!("{}", serde_json::json!({ "task": spec.name(), "physics": physics.name(), "env_steps_per_s": rate.round() }));
     Ok(())
 }
