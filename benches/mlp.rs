@@ -5,7 +5,9 @@
 //! Run: `cargo bench --bench mlp [-- --threads 2]`.
 
 use faer::{Accum, Mat, MatRef, Par};
-use learn::nn::{critic_on_coordinate_variants, critic_on_coordinate_variants_plain, Activation, InferScratch, Mlp, MlpCache, VariantScratch};
+use learn::nn::{
+    critic_on_coordinate_variants, critic_on_coordinate_variants_plain, Activation, InferScratch, Mlp, MlpCache, VariantScratch,
+};
 use learn::rng::seeded;
 use rand::Rng;
 use std::time::Instant;
@@ -45,11 +47,8 @@ fn random(n: usize, rng: &mut impl Rng) -> Vec<f32> {
 }
 
 fn main() {
-    let threads: usize = std::env::args()
-        .skip_while(|a| a != "--threads")
-        .nth(1)
-        .map(|t| t.parse().expect("--threads takes a number"))
-        .unwrap_or(1);
+    let threads: usize =
+        std::env::args().skip_while(|a| a != "--threads").nth(1).map(|t| t.parse().expect("--threads takes a number")).unwrap_or(1);
     let par = if threads == 1 { Par::Seq } else { Par::rayon(threads) };
     let mut rng = seeded(0);
     let batch = 256;
@@ -95,11 +94,7 @@ fn main() {
                 net.backward(&mut cache, gv, &mut grads, Some(gx.as_mut()), par);
             });
             let (gf, gb) = (fwd_flops / tf / 1e9, 3.0 * fwd_flops / tb / 1e9);
-            println!(
-                "| {input}-256-256-{output} | {gf:.1} | {:.0}% | {gb:.1} | {:.0}% |",
-                100.0 * gf / peak,
-                100.0 * gb / peak
-            );
+            println!("| {input}-256-256-{output} | {gf:.1} | {:.0}% | {gb:.1} | {:.0}% |", 100.0 * gf / peak, 100.0 * gb / peak);
         }
     }
 

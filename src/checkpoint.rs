@@ -119,7 +119,8 @@ impl Writer {
         for entry in std::fs::read_dir(&store).with_context(|| format!("cannot list {}", store.display()))? {
             let entry = entry?;
             if entry.file_name() != self.name.as_str() {
-                std::fs::remove_dir_all(entry.path()).with_context(|| format!("cannot remove the old checkpoint {}", entry.path().display()))?;
+                std::fs::remove_dir_all(entry.path())
+                    .with_context(|| format!("cannot remove the old checkpoint {}", entry.path().display()))?;
             }
         }
         Ok(())
@@ -183,9 +184,20 @@ impl Checkpoint {
     /// The bytes of the file `name`, checked against the manifest's length and checksum.
     pub fn read(&self, name: &str) -> Result<Vec<u8>> {
         let path = self.dir.join(name);
-        let entry = self.manifest.files.iter().find(|f| f.name == name).with_context(|| format!("the checkpoint {} has no {name}", self.dir.display()))?;
+        let entry = self
+            .manifest
+            .files
+            .iter()
+            .find(|f| f.name == name)
+            .with_context(|| format!("the checkpoint {} has no {name}", self.dir.display()))?;
         let bytes = std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;
-        ensure!(bytes.len() as u64 == entry.bytes, "{} is damaged: {} bytes, the manifest says {}", path.display(), bytes.len(), entry.bytes);
+        ensure!(
+            bytes.len() as u64 == entry.bytes,
+            "{} is damaged: {} bytes, the manifest says {}",
+            path.display(),
+            bytes.len(),
+            entry.bytes
+        );
         let sum = crc32(&bytes);
         ensure!(sum == entry.crc32, "{} is damaged: its CRC-32 is {sum}, the manifest says {}", path.display(), entry.crc32);
         Ok(bytes)
@@ -219,7 +231,8 @@ mod tests {
         let ck = Checkpoint::current(&run).unwrap().unwrap();
         assert_eq!((ck.step(), ck.read("a.bin").unwrap()), (3, b"three".to_vec()));
         assert_eq!(std::fs::read(run.join("checkpoints/a.bin")).unwrap(), b"three", "the link names the current one");
-        let mut kept: Vec<String> = std::fs::read_dir(run.join(STORE)).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        let mut kept: Vec<String> =
+            std::fs::read_dir(run.join(STORE)).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
         kept.sort();
         assert_eq!(kept, ["step-3"]);
     }

@@ -34,7 +34,16 @@ impl Eta {
     /// A run of `total` steps, `warmup` of them random, evaluated every `eval_every`, at `step` at
     /// time `now` (seconds on any clock).
     pub fn new(warmup: u64, total: u64, eval_every: u64, step: u64, now: f64) -> Self {
-        Self { warmup, total, eval_every: eval_every.max(1), step, clock: now, warm: Phase::default(), learn: Phase::default(), evals: Phase::default() }
+        Self {
+            warmup,
+            total,
+            eval_every: eval_every.max(1),
+            step,
+            clock: now,
+            warm: Phase::default(),
+            learn: Phase::default(),
+            evals: Phase::default(),
+        }
     }
 
     /// The run is at `step` at time `now`, `eval_secs` of the time since the last call spent
@@ -122,7 +131,10 @@ mod tests {
     fn estimate_errors(total: u64, warmup: u64, every: u64, warm: f64, learn: f64, eval: f64) -> (Vec<f64>, Vec<f64>) {
         let (mut now, mut eta) = (0.0, Eta::new(warmup, total, every, 0, 0.0));
         let (mut checks, mut naive) = (Vec::new(), Vec::new());
-        let true_time = |from: u64| (from..total).map(|s| if s < warmup { warm } else { learn }).sum::<f64>() + ((from / every + 1)..=total.div_ceil(every)).count() as f64 * eval;
+        let true_time = |from: u64| {
+            (from..total).map(|s| if s < warmup { warm } else { learn }).sum::<f64>()
+                + ((from / every + 1)..=total.div_ceil(every)).count() as f64 * eval
+        };
         for step in 1..=total {
             now += if step <= warmup { warm } else { learn };
             let mut eval_secs = 0.0;

@@ -118,7 +118,8 @@ impl RunConfig {
     fn short_keys(&self) -> Vec<String> {
         let keys = self.keys();
         let is_parent = |k: &str| keys.iter().any(|(other, _)| other.starts_with(&format!("{k}.")));
-        let short = |k: &str| KEY_PREFIXES.iter().rev().find_map(|p| k.strip_prefix(p).filter(|rest| !rest.is_empty())).unwrap_or(k).to_string();
+        let short =
+            |k: &str| KEY_PREFIXES.iter().rev().find_map(|p| k.strip_prefix(p).filter(|rest| !rest.is_empty())).unwrap_or(k).to_string();
         keys.iter().filter(|(k, _)| !is_parent(k) && k != "agent.algo").map(|(k, _)| short(k)).collect()
     }
 

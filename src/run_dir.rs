@@ -46,17 +46,22 @@ fn claim(dir: &Path, cfg: &RunConfig) -> Result<()> {
     let path = dir.join(CONFIG);
     let mut file = match std::fs::File::create_new(&path) {
         Ok(f) => f,
-        Err(e) if e.kind() == ErrorKind::AlreadyExists => bail!("{} already holds a run: use --resume to continue it or --force to overwrite it", dir.display()),
+        Err(e) if e.kind() == ErrorKind::AlreadyExists => {
+            bail!("{} already holds a run: use --resume to continue it or --force to overwrite it", dir.display())
+        }
         Err(e) => return Err(e).with_context(|| format!("cannot create {}", path.display())),
     };
-    file.write_all(toml::to_string(cfg)?.as_bytes()).and_then(|()| file.sync_all()).with_context(|| format!("cannot write {}", path.display()))
+    file.write_all(toml::to_string(cfg)?.as_bytes())
+        .and_then(|()| file.sync_all())
+        .with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// Checks that the run folder and its checkpoint store take new files, so that a run fails now
 /// rather than at its first checkpoint.
 pub fn check_writable(dir: &Path) -> Result<()> {
     let store = dir.join(checkpoint::STORE);
-    std::fs::create_dir_all(&store).with_context(|| format!("cannot create {}: the run could not write its checkpoints", store.display()))?;
+    std::fs::create_dir_all(&store)
+        .with_context(|| format!("cannot create {}: the run could not write its checkpoints", store.display()))?;
     for folder in [dir, store.as_path()] {
         let probe = folder.join(format!(".write-test-{}", std::process::id()));
         std::fs::File::create(&probe)

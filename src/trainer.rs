@@ -142,7 +142,23 @@ impl Trainer {
         let agent = cfg.agent.build(od, ad, &mut rng)?;
         let buffer = ReplayBuffer::new(od, ad, cfg.buffer_capacity)?;
         let (low, high) = (env.action_low(), env.action_high());
-        Ok(Self { cfg, dir: dir.to_path_buf(), env, eval_env, agent, buffer, rng, step: 0, episodes: 0, wall_offset: 0.0, last_return: f64::NAN, low, high, origin: EpisodeOrigin::default(), resumed_episode: None })
+        Ok(Self {
+            cfg,
+            dir: dir.to_path_buf(),
+            env,
+            eval_env,
+            agent,
+            buffer,
+            rng,
+            step: 0,
+            episodes: 0,
+            wall_offset: 0.0,
+            last_return: f64::NAN,
+            low,
+            high,
+            origin: EpisodeOrigin::default(),
+            resumed_episode: None,
+        })
     }
 
     /// The run in `dir` with the agent and counters of its last checkpoint, read only: nothing in
@@ -152,7 +168,11 @@ impl Trainer {
         let mut cfg = crate::run_dir::config(dir)?;
         cfg.physics = physics.map_or(cfg.physics, crate::run_config::Backend);
         let Some(ck) = Checkpoint::current(dir)? else {
-            anyhow::bail!("{} has no checkpoint yet (the first comes by step {})", dir.display(), cfg.checkpoint_gap_steps().min(cfg.checkpoint_every));
+            anyhow::bail!(
+                "{} has no checkpoint yet (the first comes by step {})",
+                dir.display(),
+                cfg.checkpoint_gap_steps().min(cfg.checkpoint_every)
+            );
         };
         Ok(Self::restore_agent(cfg, dir, &ck)?.0)
     }
@@ -190,7 +210,9 @@ impl Trainer {
                 let episode = t.replay_episode(origin).context("cannot rebuild the episode in progress at the interruption")?;
                 t.resumed_episode = Some(episode);
             }
-            Some(_) => eprintln!("note: without a saved replay buffer the episode in progress at the interruption cannot be rebuilt; a new one starts"),
+            Some(_) => eprintln!(
+                "note: without a saved replay buffer the episode in progress at the interruption cannot be rebuilt; a new one starts"
+            ),
             None => {}
         }
         progress_file::truncate(&dir.join(PROGRESS), t.cfg.agent.algo(), t.step)?;
@@ -202,7 +224,8 @@ impl Trainer {
     fn restore_agent(cfg: RunConfig, dir: &Path, ck: &Checkpoint) -> Result<(Self, LoopState)> {
         let mut t = Self::new(cfg, dir)?;
         let state_path = ck.path("state.json");
-        let state: LoopState = serde_json::from_slice(&ck.read("state.json")?).with_context(|| format!("{}: damaged checkpoint state", state_path.display()))?;
+        let state: LoopState = serde_json::from_slice(&ck.read("state.json")?)
+            .with_context(|| format!("{}: damaged checkpoint state", state_path.display()))?;
         ensure!(state.step == ck.step(), "{}: step {}, but the checkpoint's manifest says {}", state_path.display(), state.step, ck.step());
         let agent = ck.read("agent.safetensors")?;
         load_agent_from(t.agent.as_mut(), &ck.path("agent.safetensors"), &agent).context("cannot restore the agent")?;
@@ -266,7 +289,10 @@ impl Trainer {
             let (_, action, reward, next_obs, _) = self.buffer.get((next + capacity - n + k) % capacity);
             let s = self.env.step(&to_env_action(action, &self.low, &self.high))?;
             let step = origin.episode_start + k as u64;
-            ensure!(to_f32(&s.obs) == next_obs && s.reward as f32 == reward, "step {step}: the replayed transition differs from the stored one");
+            ensure!(
+                to_f32(&s.obs) == next_obs && s.reward as f32 == reward,
+                "step {step}: the replayed transition differs from the stored one"
+            );
             ensure!(!(s.terminated || s.truncated), "step {step}: the replayed episode ended before the checkpoint");
             episode_return += s.reward;
             obs = s.obs;
@@ -360,7 +386,11 @@ impl Trainer {
     /// [`RunConfig::checkpoint_gap_steps`] steps and `max_minutes_between_checkpoints`.
     pub fn run(&mut self, report: &mut dyn Report) -> Result<Outcome> {
         let progress_path = self.dir.join(PROGRESS);
-        let mut progress = std::fs::OpenOptions::new().create(true).append(true).open(&progress_path).with_context(|| format!("cannot open {}", progress_path.display()))?;
+        let mut progress = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&progress_path)
+            .with_context(|| format!("cannot open {}", progress_path.display()))?;
         let algo = self.agent.algo();
         if progress.metadata()?.len() == 0 {
             progress.write_all(&progress_file::header_line(algo)?)?;
@@ -454,7 +484,13 @@ impl Trainer {
             }
         }
         // The loop ends on an evaluation (at `steps`), unless the run was already complete.
-        Ok(Outcome::Finished(last_eval.unwrap_or(Evaluation { step: self.step, episode_return: self.last_return, mean: f64::NAN, std: f64::NAN, secs: 0.0 })))
+        Ok(Outcome::Finished(last_eval.unwrap_or(Evaluation {
+            step: self.step,
+            episode_return: self.last_return,
+            mean: f64::NAN,
+            std: f64::NAN,
+            secs: 0.0,
+        })))
     }
 }
 

@@ -26,8 +26,23 @@ fn the_backend_is_recorded_and_followed() {
     let _ = std::fs::remove_dir_all(&dir);
     let run = dir.join("run");
     let (ok, _, err) = d2pc(&[
-        "train", "--env", "inverted_double_pendulum", "--algo", "td3", "--steps", "1200", "--warmup-steps", "1000", "--eval-every", "600", "--eval-episodes", "1", "--physics", "rapier",
-        "--run-dir", run.to_str().unwrap(),
+        "train",
+        "--env",
+        "inverted_double_pendulum",
+        "--algo",
+        "td3",
+        "--steps",
+        "1200",
+        "--warmup-steps",
+        "1000",
+        "--eval-every",
+        "600",
+        "--eval-episodes",
+        "1",
+        "--physics",
+        "rapier",
+        "--run-dir",
+        run.to_str().unwrap(),
     ]);
     assert!(ok, "{err}");
     let config = std::fs::read_to_string(run.join("config.toml")).unwrap();
@@ -46,7 +61,11 @@ fn the_backend_is_recorded_and_followed() {
 
 #[test]
 fn a_backend_that_does_not_exist_is_refused_with_the_valid_ones() {
-    for args in [&["sim", "--env", "hopper", "--physics", "mujoco"][..], &["bench", "sim", "--env", "hopper", "--physics", "mujoco"], &["train", "--env", "hopper", "--algo", "sac", "--physics", "mujoco", "--print-config"]] {
+    for args in [
+        &["sim", "--env", "hopper", "--physics", "mujoco"][..],
+        &["bench", "sim", "--env", "hopper", "--physics", "mujoco"],
+        &["train", "--env", "hopper", "--algo", "sac", "--physics", "mujoco", "--print-config"],
+    ] {
         let (ok, _, err) = d2pc(args);
         assert!(!ok && err.contains("mujoco") && err.contains("native") && err.contains("rapier"), "{args:?}: {err}");
     }

@@ -16,7 +16,12 @@ fn run_killed_at(args: &[String], point: &str, step: u64) {
     let out = d2pc().args(args).env("D2PC_TEST_ABORT_AT", format!("{point}@{step}")).output().unwrap();
     assert!(!out.status.success(), "{point}@{step}: the hook did not stop the run: {}", String::from_utf8_lossy(&out.stderr));
     use std::os::unix::process::ExitStatusExt;
-    assert_eq!(out.status.signal(), Some(6), "{point}@{step}: killed by SIGABRT, as the hook does: {}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.signal(),
+        Some(6),
+        "{point}@{step}: killed by SIGABRT, as the hook does: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 fn resume(dir: &Path) -> Output {
@@ -38,15 +43,32 @@ fn stderr(out: &Output) -> String {
 fn two_runs_started_at_once_get_two_folders() {
     let out = tmp("simultaneous");
     let args = |_: ()| {
-        let mut a: Vec<String> = ["train", "--env", "inverted_double_pendulum", "--algo", "td3", "--steps", "400", "--warmup-steps", "100", "--eval-every", "100", "--eval-episodes", "1", "--out"]
-            .map(String::from)
-            .to_vec();
+        let mut a: Vec<String> = [
+            "train",
+            "--env",
+            "inverted_double_pendulum",
+            "--algo",
+            "td3",
+            "--steps",
+            "400",
+            "--warmup-steps",
+            "100",
+            "--eval-every",
+            "100",
+            "--eval-episodes",
+            "1",
+            "--out",
+        ]
+        .map(String::from)
+        .to_vec();
         a.push(out.display().to_string());
         a.extend(SMALL.map(String::from));
         a
     };
     // The same stamp for both: their generated names collide for sure, as within one second.
-    let children: Vec<_> = (0..2).map(|_| d2pc().args(args(())).env("D2PC_TEST_RUN_STAMP", "1700000000").stderr(std::process::Stdio::piped()).spawn().unwrap()).collect();
+    let children: Vec<_> = (0..2)
+        .map(|_| d2pc().args(args(())).env("D2PC_TEST_RUN_STAMP", "1700000000").stderr(std::process::Stdio::piped()).spawn().unwrap())
+        .collect();
     for child in children {
         let result = child.wait_with_output().unwrap();
         assert!(result.status.success(), "{}", stderr(&result));
@@ -172,7 +194,24 @@ fn a_progress_row_cut_by_a_kill_is_dropped_on_resume() {
 fn checkpoints_come_every_tenth_of_a_run_so_a_kill_loses_at_most_that_and_eval_reads_a_running_run() {
     // The default cadence: regular checkpoints only every 50 000 steps, so every 300 steps here.
     let args = |dir: &Path| -> Vec<String> {
-        let mut a: Vec<String> = ["train", "--env", "inverted_double_pendulum", "--algo", "td3", "--steps", "3000", "--warmup-steps", "300", "--eval-every", "250", "--eval-episodes", "2", "--run-dir"].map(String::from).to_vec();
+        let mut a: Vec<String> = [
+            "train",
+            "--env",
+            "inverted_double_pendulum",
+            "--algo",
+            "td3",
+            "--steps",
+            "3000",
+            "--warmup-steps",
+            "300",
+            "--eval-every",
+            "250",
+            "--eval-episodes",
+            "2",
+            "--run-dir",
+        ]
+        .map(String::from)
+        .to_vec();
         a.push(dir.display().to_string());
         a.extend(SMALL.map(String::from));
         a
@@ -255,7 +294,14 @@ fn settings_are_checked_before_a_folder_is_made_and_printed_in_full() {
     assert!(out.status.success(), "{}", stderr(&out));
     let listing = String::from_utf8(out.stdout).unwrap();
     assert!(!dir.exists());
-    for line in ["agent.target_entropy = -1.0", "agent.common.gamma = 0.99", "agent.actor_lr = 0.0003", "steps = 1000000", "max_minutes_between_checkpoints = 10.0", "max_steps_between_checkpoints = (unset)"] {
+    for line in [
+        "agent.target_entropy = -1.0",
+        "agent.common.gamma = 0.99",
+        "agent.actor_lr = 0.0003",
+        "steps = 1000000",
+        "max_minutes_between_checkpoints = 10.0",
+        "max_steps_between_checkpoints = (unset)",
+    ] {
         let found = listing.lines().find(|l| l.starts_with(line)).unwrap_or_else(|| panic!("no `{line}` in\n{listing}"));
         assert!(found.split_once("  # ").is_some_and(|(_, meaning)| meaning.len() > 5), "a meaning for {found}");
     }
@@ -266,7 +312,24 @@ fn settings_are_checked_before_a_folder_is_made_and_printed_in_full() {
 fn plot_draws_runs_of_different_lengths_and_counts_distinct_seeds() {
     let out = tmp("plot-lengths");
     let args = |name: &str| {
-        let mut a: Vec<String> = ["train", "--env", "inverted_double_pendulum", "--algo", "td3", "--steps", "400", "--warmup-steps", "100", "--eval-every", "100", "--eval-episodes", "1", "--run-dir"].map(String::from).to_vec();
+        let mut a: Vec<String> = [
+            "train",
+            "--env",
+            "inverted_double_pendulum",
+            "--algo",
+            "td3",
+            "--steps",
+            "400",
+            "--warmup-steps",
+            "100",
+            "--eval-every",
+            "100",
+            "--eval-episodes",
+            "1",
+            "--run-dir",
+        ]
+        .map(String::from)
+        .to_vec();
         a.push(out.join(name).display().to_string());
         a.extend(SMALL.map(String::from));
         a
@@ -283,7 +346,12 @@ fn plot_draws_runs_of_different_lengths_and_counts_distinct_seeds() {
     assert!(err.contains("2 runs of 1 seeds"), "{err}");
     // The curve is drawn: a line through the four evaluated steps (not an empty panel).
     let text = std::fs::read_to_string(&svg).unwrap();
-    let longest = text.split("<polyline").skip(1).map(|p| p.split("points=\"").nth(1).map_or(0, |pts| pts.split('"').next().unwrap().split_whitespace().count())).max().unwrap_or(0);
+    let longest = text
+        .split("<polyline")
+        .skip(1)
+        .map(|p| p.split("points=\"").nth(1).map_or(0, |pts| pts.split('"').next().unwrap().split_whitespace().count()))
+        .max()
+        .unwrap_or(0);
     assert!(longest >= 4, "no curve in the panel:\n{text}");
     let table = String::from_utf8(plot.stdout).unwrap();
     assert!(table.lines().any(|l| l.starts_with("| inverted_double_pendulum | td3 | 1 |")), "one distinct seed:\n{table}");
@@ -340,7 +408,9 @@ fn a_finished_run_says_where_its_results_are_and_how_to_look_at_them() {
     let dir = tmp("summary");
     let err = run_ok(&train_args(&dir, "500"));
     let d = dir.display();
-    for words in ["final evaluation (step 500):".to_string(), format!("run folder: {d}"), format!("d2pc eval {d}"), format!("d2pc plot {d}")] {
+    for words in
+        ["final evaluation (step 500):".to_string(), format!("run folder: {d}"), format!("d2pc eval {d}"), format!("d2pc plot {d}")]
+    {
         assert!(err.contains(&words), "no `{words}` in: {err}");
     }
     assert!(!err.contains("NaN"), "no NaN before the first episode or evaluation: {err}");
@@ -353,7 +423,10 @@ fn errors_say_what_was_wrong_and_what_was_expected() {
     for args in [vec!["eval", not_a_run.to_str().unwrap()], vec!["train", "--resume", not_a_run.to_str().unwrap()]] {
         let out = d2pc().args(&args).output().unwrap();
         let err = stderr(&out);
-        assert!(!out.status.success() && err.contains(&format!("{} is not a run folder (no config.toml)", not_a_run.display())), "{args:?}: {err}");
+        assert!(
+            !out.status.success() && err.contains(&format!("{} is not a run folder (no config.toml)", not_a_run.display())),
+            "{args:?}: {err}"
+        );
     }
     let out = d2pc().args(["eval", not_a_run.join("missing").to_str().unwrap()]).output().unwrap();
     assert!(stderr(&out).contains("missing does not exist"), "{}", stderr(&out));

@@ -142,7 +142,11 @@ fn after_a_divergence_a_state_that_is_set_is_stepped_again() {
 fn inputs_the_simulator_cannot_hold_are_refused_by_line() {
     // The Rapier backend holds f32; the control cost is computed in f64 on both.
     for (physics, input, words) in [
-        ("rapier", r#"{"qpos": [0, 1.25, 0, 0, 0, 0], "qvel": [1e39, 0, 0, 0, 0, 0]}"#, "qvel: entry 0 is 1e39, beyond the Rapier backend's f32 range"),
+        (
+            "rapier",
+            r#"{"qpos": [0, 1.25, 0, 0, 0, 0], "qvel": [1e39, 0, 0, 0, 0, 0]}"#,
+            "qvel: entry 0 is 1e39, beyond the Rapier backend's f32 range",
+        ),
         ("rapier", r#"{"qpos": [0, 1.25, 0, 0, 0, -1e39], "qvel": [0, 0, 0, 0, 0, 0]}"#, "qpos: entry 5 is -1e39"),
         ("rapier", r#"{"action": [1e100, 1e100, 1e100]}"#, "beyond the Rapier backend's f32 range"),
         ("rapier", r#"{"action": [1e155, 0, 0]}"#, "its square (the control cost) overflows"),
@@ -154,6 +158,7 @@ fn inputs_the_simulator_cannot_hold_are_refused_by_line() {
     }
     // f64 holds what f32 cannot: the native backend takes the state, and the step after it
     // diverges (beyond MuJoCo's bound of 1e10) with a flag, not a null.
-    let (_, out, _) = run_on("hopper", "native", "{\"qpos\": [0, 1.25, 0, 0, 0, 0], \"qvel\": [1e39, 0, 0, 0, 0, 0], \"action\": [0, 0, 0]}\n");
+    let (_, out, _) =
+        run_on("hopper", "native", "{\"qpos\": [0, 1.25, 0, 0, 0, 0], \"qvel\": [1e39, 0, 0, 0, 0, 0], \"action\": [0, 0, 0]}\n");
     assert_eq!(answers(&out)[0]["info"]["diverged"], 1.0, "{out}");
 }

@@ -103,10 +103,16 @@ fn bad_names_are_listed() {
     let out = d2pc().args(["train", "--env", "hopper", "--algo", "ppo", "--run-dir", dir.to_str().unwrap()]).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("ppo") && err.contains("td3_dq"), "{err}");
-    let out = d2pc().args(["train", "--env", "hopper", "--algo", "sd2pc", "--set", "learning_speed=3", "--run-dir", dir.to_str().unwrap()]).output().unwrap();
+    let out = d2pc()
+        .args(["train", "--env", "hopper", "--algo", "sd2pc", "--set", "learning_speed=3", "--run-dir", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("learning_speed"), "{err}");
-    assert!(err.contains("policy_lr") && err.contains("target_entropy") && err.contains("--print-config"), "the valid keys are listed: {err}");
+    assert!(
+        err.contains("policy_lr") && err.contains("target_entropy") && err.contains("--print-config"),
+        "the valid keys are listed: {err}"
+    );
 }
 
 #[test]
@@ -159,7 +165,13 @@ fn interrupt_and_checkpoint_step(child: std::process::Child, dir: &Path) -> u64 
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "Ctrl-C exits with 128 + SIGINT: {err}");
     assert!(err.contains(&format!("resume with: d2pc train --resume {}", dir.display())), "{err}");
-    let said: u64 = err.split("interrupted: checkpoint written at step ").nth(1).and_then(|r| r.split_whitespace().next()).expect("the interruption is reported").parse().unwrap();
+    let said: u64 = err
+        .split("interrupted: checkpoint written at step ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .expect("the interruption is reported")
+        .parse()
+        .unwrap();
     let state: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("checkpoints/state.json")).unwrap()).unwrap();
     assert_eq!(state["step"], said);
     // Off the regular checkpoints the episode goes on, and the checkpoint says how to rebuild it.
@@ -201,7 +213,17 @@ fn settings_come_from_the_protocol_then_the_config_file_then_the_options_then_se
 
     let second = tmp("config-use");
     let out = d2pc()
-        .args(["train", "--config", file.to_str().unwrap(), "--steps", "350", "--set", "batch_size=16", "--run-dir", second.to_str().unwrap()])
+        .args([
+            "train",
+            "--config",
+            file.to_str().unwrap(),
+            "--steps",
+            "350",
+            "--set",
+            "batch_size=16",
+            "--run-dir",
+            second.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -216,7 +238,8 @@ fn settings_come_from_the_protocol_then_the_config_file_then_the_options_then_se
     // A task or algorithm that contradicts the file is an error, not silently replaced.
     let third = tmp("config-contradiction");
     for (flag, value) in [("--env", "hopper"), ("--algo", "sac")] {
-        let out = d2pc().args(["train", "--config", file.to_str().unwrap(), flag, value, "--run-dir", third.to_str().unwrap()]).output().unwrap();
+        let out =
+            d2pc().args(["train", "--config", file.to_str().unwrap(), flag, value, "--run-dir", third.to_str().unwrap()]).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success() && err.contains("contradicts") && err.contains(value), "{err}");
         assert!(!third.exists(), "nothing is written for a refused run");
@@ -231,11 +254,39 @@ fn settings_come_from_the_protocol_then_the_config_file_then_the_options_then_se
 fn sweep_runs_the_grid_and_plot_draws_it() {
     let out = tmp("sweep");
     let status = d2pc()
-        .args(["sweep", "--envs", "inverted_double_pendulum", "--algos", "td3,ddpg", "--seeds", "0-1", "--jobs", "2", "--out", out.to_str().unwrap(), "--", "--steps", "300", "--warmup-steps", "100", "--eval-every", "100", "--eval-episodes", "1", "--set", "hidden=[16, 16]"])
+        .args([
+            "sweep",
+            "--envs",
+            "inverted_double_pendulum",
+            "--algos",
+            "td3,ddpg",
+            "--seeds",
+            "0-1",
+            "--jobs",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+            "--",
+            "--steps",
+            "300",
+            "--warmup-steps",
+            "100",
+            "--eval-every",
+            "100",
+            "--eval-episodes",
+            "1",
+            "--set",
+            "hidden=[16, 16]",
+        ])
         .output()
         .unwrap();
     assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
-    for run in ["inverted_double_pendulum-td3-seed0", "inverted_double_pendulum-td3-seed1", "inverted_double_pendulum-ddpg-seed0", "inverted_double_pendulum-ddpg-seed1"] {
+    for run in [
+        "inverted_double_pendulum-td3-seed0",
+        "inverted_double_pendulum-td3-seed1",
+        "inverted_double_pendulum-ddpg-seed0",
+        "inverted_double_pendulum-ddpg-seed1",
+    ] {
         assert!(out.join(run).join("progress.csv").exists(), "{run} missing");
     }
     let svg = out.join("curves.svg");
@@ -245,7 +296,8 @@ fn sweep_runs_the_grid_and_plot_draws_it() {
     assert!(text.contains("td3") && text.contains("ddpg") && text.contains("inverted_double_pendulum"));
     assert!(std::fs::metadata(out.join("curves.png")).unwrap().len() > 1000);
     // The table's finals are each seed's last logged evaluation.
-    let table = d2pc().args(["plot", out.to_str().unwrap(), "-o", svg.to_str().unwrap(), "--table", "--threshold", "-1e9"]).output().unwrap();
+    let table =
+        d2pc().args(["plot", out.to_str().unwrap(), "-o", svg.to_str().unwrap(), "--table", "--threshold", "-1e9"]).output().unwrap();
     assert!(table.status.success(), "{}", String::from_utf8_lossy(&table.stderr));
     let table = String::from_utf8(table.stdout).unwrap();
     let last_eval = |run: &str| {
@@ -254,12 +306,17 @@ fn sweep_runs_the_grid_and_plot_draws_it() {
         let col = header.iter().position(|h| *h == "eval_mean").unwrap();
         text.lines().last().unwrap().split(',').nth(col).unwrap().parse::<f64>().unwrap()
     };
-    let row = table.lines().find(|l| l.starts_with("| inverted_double_pendulum | td3 | 2 |")).unwrap_or_else(|| panic!("no td3 row in\n{table}"));
-    let finals = format!("| {:.1}, {:.1} |", last_eval("inverted_double_pendulum-td3-seed0"), last_eval("inverted_double_pendulum-td3-seed1"));
+    let row =
+        table.lines().find(|l| l.starts_with("| inverted_double_pendulum | td3 | 2 |")).unwrap_or_else(|| panic!("no td3 row in\n{table}"));
+    let finals =
+        format!("| {:.1}, {:.1} |", last_eval("inverted_double_pendulum-td3-seed0"), last_eval("inverted_double_pendulum-td3-seed1"));
     assert!(row.contains(&finals), "{row} lacks {finals}");
     assert!(row.contains("| 100, 100 |"), "every evaluation passes a threshold of -1e9, the first at step 100: {row}");
     // The Slurm script has one array task per run.
-    let slurm = d2pc().args(["sweep", "--envs", "hopper", "--algos", "sd2pc", "--seeds", "0,3", "--out", out.to_str().unwrap(), "--slurm"]).output().unwrap();
+    let slurm = d2pc()
+        .args(["sweep", "--envs", "hopper", "--algos", "sd2pc", "--seeds", "0,3", "--out", out.to_str().unwrap(), "--slurm"])
+        .output()
+        .unwrap();
     assert!(slurm.status.success());
     let script = std::fs::read_to_string(out.join("sweep.slurm")).unwrap();
     assert!(script.contains("--array=0-1") && script.contains("hopper-sd2pc-seed3"));

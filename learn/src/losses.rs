@@ -55,7 +55,9 @@ pub fn sd2pc_policy_loss<T: Real>(probs: &[T], log_probs: &[T], q_min: &[T], alp
     let batch = probs.len() / (m * n);
     let (inv_b, inv_m) = (1.0 / batch as f64, 1.0 / m as f64);
     let mut loss = 0.0;
-    for (((p, lp), q), g) in probs.chunks_exact(n).zip(log_probs.chunks_exact(n)).zip(q_min.chunks_exact(n)).zip(grad_logits.chunks_exact_mut(n)) {
+    for (((p, lp), q), g) in
+        probs.chunks_exact(n).zip(log_probs.chunks_exact(n)).zip(q_min.chunks_exact(n)).zip(grad_logits.chunks_exact_mut(n))
+    {
         // f_k = α log p_k − q_k/M; ∂J/∂p_k = (f_k + α)/B; through the softmax the constant α cancels.
         let mut inner = 0.0;
         for k in 0..n {
@@ -74,13 +76,23 @@ pub fn sd2pc_policy_loss<T: Real>(probs: &[T], log_probs: &[T], q_min: &[T], alp
 /// Eq. 30, SD2PC-KL's policy loss:
 /// `J = (1/B) Σ_b (1/M) Σ_m KL(π_m(·|s) ‖ softmax_n(min_j Q_j(s, {c_n, ã}_m) / (α M)))`.
 /// Writes `∂J/∂logits`.
-pub fn sd2pc_kl_policy_loss<T: Real>(probs: &[T], log_probs: &[T], q_min: &[T], alpha: f64, m: usize, n: usize, grad_logits: &mut [T]) -> f64 {
+pub fn sd2pc_kl_policy_loss<T: Real>(
+    probs: &[T],
+    log_probs: &[T],
+    q_min: &[T],
+    alpha: f64,
+    m: usize,
+    n: usize,
+    grad_logits: &mut [T],
+) -> f64 {
     let batch = probs.len() / (m * n);
     let scale = 1.0 / (batch as f64 * m as f64);
     let temp = 1.0 / (alpha * m as f64);
     let mut loss = 0.0;
     let mut log_target = vec![0.0f64; n];
-    for (((p, lp), q), g) in probs.chunks_exact(n).zip(log_probs.chunks_exact(n)).zip(q_min.chunks_exact(n)).zip(grad_logits.chunks_exact_mut(n)) {
+    for (((p, lp), q), g) in
+        probs.chunks_exact(n).zip(log_probs.chunks_exact(n)).zip(q_min.chunks_exact(n)).zip(grad_logits.chunks_exact_mut(n))
+    {
         let zmax = q.iter().map(|v| v.to_f64() * temp).fold(f64::NEG_INFINITY, f64::max);
         let lse = zmax + q.iter().map(|v| (v.to_f64() * temp - zmax).exp()).sum::<f64>().ln();
         for k in 0..n {
@@ -187,7 +199,8 @@ pub fn sac_actor_loss<T: Real>(
         let dlogp_du = 2.0 * a; // −∂ log(1 − tanh²u)/∂u
         grad_mean[i] = T::from_f64(inv_b * (alpha * dlogp_du - dq));
         let inside = raw > LOG_STD_BOUNDS.0 && raw < LOG_STD_BOUNDS.1;
-        grad_log_std[i] = if inside { T::from_f64(inv_b * (alpha * (-1.0 + dlogp_du * sigma * e) - dq * sigma * e)) } else { T::zero_impl() };
+        grad_log_std[i] =
+            if inside { T::from_f64(inv_b * (alpha * (-1.0 + dlogp_du * sigma * e) - dq * sigma * e)) } else { T::zero_impl() };
     }
     log_probs.iter().zip(q_min).map(|(lp, q)| alpha * lp.to_f64() - q.to_f64()).sum::<f64>() * inv_b
 }

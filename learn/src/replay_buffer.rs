@@ -90,14 +90,20 @@ impl ReplayBuffer {
     }
     /// Bytes held by the arrays.
     pub fn memory_bytes(&self) -> usize {
-        4 * (self.obs.capacity() + self.actions.capacity() + self.rewards.capacity() + self.next_obs.capacity() + self.terminated.capacity())
+        4 * (self.obs.capacity()
+            + self.actions.capacity()
+            + self.rewards.capacity()
+            + self.next_obs.capacity()
+            + self.terminated.capacity())
     }
 
     /// Stores one transition, overwriting the oldest once full.
     ///
     /// Wrong lengths and non-finite numbers are rejected (nothing is stored).
     pub fn push(&mut self, obs: &[f32], action: &[f32], reward: f32, next_obs: &[f32], terminated: bool) -> Result<()> {
-        for (what, v, n) in [("observation", obs, self.obs_dim), ("action", action, self.act_dim), ("next observation", next_obs, self.obs_dim)] {
+        for (what, v, n) in
+            [("observation", obs, self.obs_dim), ("action", action, self.act_dim), ("next observation", next_obs, self.obs_dim)]
+        {
             if v.len() != n {
                 return Err(Error::Shape { what: format!("replay buffer {what}"), got: v.len(), expected: n });
             }
@@ -177,7 +183,10 @@ impl ReplayBuffer {
     /// sets the counters (the caller loads the tensors right after).
     pub fn prepare_restore(&mut self, len: usize, next: usize) -> Result<Vec<crate::tensor_io::TensorMut<'_>>> {
         if len > self.capacity || next >= self.capacity || (len < self.capacity && next != len) {
-            return Err(Error::Config(format!("replay checkpoint of {len} transitions (next {next}) does not fit capacity {}", self.capacity)));
+            return Err(Error::Config(format!(
+                "replay checkpoint of {len} transitions (next {next}) does not fit capacity {}",
+                self.capacity
+            )));
         }
         self.len = len;
         self.next = next;

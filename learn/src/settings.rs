@@ -136,12 +136,21 @@ mod tests {
     fn doc_comments_become_the_meaning_of_each_key() {
         let mut out = Vec::new();
         Example::default().describe("x.", &mut out);
-        assert_eq!(out, vec![("x.rate".to_string(), "First line and second line.".to_string()), ("x.count".to_string(), "After another attribute.".to_string())]);
+        assert_eq!(
+            out,
+            vec![
+                ("x.rate".to_string(), "First line and second line.".to_string()),
+                ("x.count".to_string(), "After another attribute.".to_string())
+            ]
+        );
     }
 
     #[test]
     fn checks_name_the_key_the_value_and_the_expectation() {
-        assert_eq!(positive("actor_lr", -1.0).unwrap_err().to_string(), "invalid configuration: actor_lr = -1, expected a finite number > 0");
+        assert_eq!(
+            positive("actor_lr", -1.0).unwrap_err().to_string(),
+            "invalid configuration: actor_lr = -1, expected a finite number > 0"
+        );
         assert!(positive("alpha_lr", f64::INFINITY).unwrap_err().to_string().contains("alpha_lr = inf"));
         assert!(positive("actor_lr", f64::NAN).unwrap_err().to_string().contains("actor_lr = NaN"));
         assert!(within("tau", f64::NAN, 0.0, 1.0).is_err() && within("tau", 1.0, 0.0, 1.0).is_ok());

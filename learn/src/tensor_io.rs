@@ -33,7 +33,12 @@ pub fn serialize_tensors(path: &Path, tensors: &[TensorRef<'_>], metadata: Optio
     let bytes: Vec<(String, Vec<usize>, Vec<u8>)> = tensors
         .iter()
         .map(|(name, shape, data)| {
-            assert_eq!(shape.iter().product::<usize>(), data.len(), "tensor `{name}`: shape {shape:?} does not match {} values", data.len());
+            assert_eq!(
+                shape.iter().product::<usize>(),
+                data.len(),
+                "tensor `{name}`: shape {shape:?} does not match {} values",
+                data.len()
+            );
             (name.clone(), shape.clone(), data.iter().flat_map(|v| v.to_le_bytes()).collect())
         })
         .collect();

@@ -284,16 +284,30 @@ fn transferred_entropy_tracks_the_differential_entropy() {
     let integrate = |a: f64, b: f64, f: &dyn Fn(f64) -> f64| {
         let steps = 2000;
         let h = (b - a) / steps as f64;
-        (0..=steps).map(|i| {
-            let w = if i == 0 || i == steps { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
-            w * f(a + i as f64 * h)
-        }).sum::<f64>() * h / 3.0
+        (0..=steps)
+            .map(|i| {
+                let w = if i == 0 || i == steps {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                w * f(a + i as f64 * h)
+            })
+            .sum::<f64>()
+            * h
+            / 3.0
     };
     let z = integrate(-1.0, 1.0, &density);
-    let differential = -integrate(-1.0, 1.0, &|x| { let f = density(x) / z; f * f.ln() });
+    let differential = -integrate(-1.0, 1.0, &|x| {
+        let f = density(x) / z;
+        f * f.ln()
+    });
     let mut discrete = Vec::new();
     for n in [20usize, 50, 100] {
-        let p: Vec<f64> = (0..n).map(|k| integrate(-1.0 + 2.0 * k as f64 / n as f64, -1.0 + 2.0 * (k + 1) as f64 / n as f64, &density) / z).collect();
+        let p: Vec<f64> =
+            (0..n).map(|k| integrate(-1.0 + 2.0 * k as f64 / n as f64, -1.0 + 2.0 * (k + 1) as f64 / n as f64, &density) / z).collect();
         let lp: Vec<f64> = p.iter().map(|v| v.ln()).collect();
         let h = expected_entropy(&p, &lp, true);
         assert!((h - differential).abs() < 0.02, "N = {n}: transferred {h} vs differential {differential}");

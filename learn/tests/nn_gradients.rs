@@ -34,7 +34,11 @@ fn apply_head(y: &[f64], head: Head) -> Vec<f64> {
         Head::Softmax(n) | Head::LogSoftmax(n) => {
             let (mut p, mut lp) = (vec![0.0; y.len()], vec![0.0; y.len()]);
             softmax_groups(y, n, &mut p, &mut lp);
-            if matches!(head, Head::Softmax(_)) { p } else { lp }
+            if matches!(head, Head::Softmax(_)) {
+                p
+            } else {
+                lp
+            }
         }
     }
 }
@@ -174,8 +178,19 @@ fn input_only_backward_matches_full_backward() {
     let (mut full, mut only) = (vec![0.0f32; 9 * 16], vec![0.0f32; 9 * 16]);
     let mut grads = vec![0.0f32; mlp.num_params()];
     mlp.forward(MatRef::from_column_major_slice(&x, 9, 16), &mut cache, Par::Seq);
-    mlp.backward(&mut cache, MatRef::from_column_major_slice(&g, 1, 16), &mut grads, Some(MatMut::from_column_major_slice_mut(&mut full, 9, 16)), Par::Seq);
-    mlp.backward_to_input(&mut cache, MatRef::from_column_major_slice(&g, 1, 16), MatMut::from_column_major_slice_mut(&mut only, 9, 16), Par::Seq);
+    mlp.backward(
+        &mut cache,
+        MatRef::from_column_major_slice(&g, 1, 16),
+        &mut grads,
+        Some(MatMut::from_column_major_slice_mut(&mut full, 9, 16)),
+        Par::Seq,
+    );
+    mlp.backward_to_input(
+        &mut cache,
+        MatRef::from_column_major_slice(&g, 1, 16),
+        MatMut::from_column_major_slice_mut(&mut only, 9, 16),
+        Par::Seq,
+    );
     assert_eq!(full.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), only.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
     assert!(full.iter().any(|&v| v != 0.0));
 }

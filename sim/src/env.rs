@@ -142,10 +142,16 @@ impl<E: Env + ?Sized> Env for Box<E> {
 /// Checks an action's length and finiteness.
 pub(crate) fn check_action(task: &str, action: &[f64], expected: usize) -> Result<()> {
     if action.len() != expected {
-        return Err(Error::BadInput { what: format!("{task}: action"), reason: format!("has {} elements, expected {expected}", action.len()) });
+        return Err(Error::BadInput {
+            what: format!("{task}: action"),
+            reason: format!("has {} elements, expected {expected}", action.len()),
+        });
     }
     if let Some(i) = action.iter().position(|a| !a.is_finite()) {
-        return Err(Error::BadInput { what: format!("{task}: action"), reason: format!("element {i} is {}, expected a finite number", action[i]) });
+        return Err(Error::BadInput {
+            what: format!("{task}: action"),
+            reason: format!("element {i} is {}, expected a finite number", action[i]),
+        });
     }
     // The control cost squares the unclipped action: it must stay finite.
     let mut cost = 0.0;
@@ -153,7 +159,13 @@ pub(crate) fn check_action(task: &str, action: &[f64], expected: usize) -> Resul
         cost += a * a;
         !cost.is_finite()
     }) {
-        return Err(Error::BadInput { what: format!("{task}: action"), reason: format!("element {i} is {:e}: its square (the control cost) overflows, expected entries of magnitude below 1e150", action[i]) });
+        return Err(Error::BadInput {
+            what: format!("{task}: action"),
+            reason: format!(
+                "element {i} is {:e}: its square (the control cost) overflows, expected entries of magnitude below 1e150",
+                action[i]
+            ),
+        });
     }
     Ok(())
 }

@@ -36,7 +36,7 @@ pub mod physics;
 pub mod task_id;
 pub mod tasks;
 
-pub use error::{Error, Result};
 pub use env::{make, make_on, Env, Info, Step, TimeLimit};
+pub use error::{Error, Result};
 pub use physics::Physics;
 pub use task_id::{GymVersion, TaskId, TaskSpec};

@@ -22,7 +22,8 @@ pub enum TaskId {
 
 impl TaskId {
     /// All six tasks.
-    pub const ALL: [TaskId; 6] = [TaskId::Hopper, TaskId::Walker2d, TaskId::HalfCheetah, TaskId::Ant, TaskId::Humanoid, TaskId::InvertedDoublePendulum];
+    pub const ALL: [TaskId; 6] =
+        [TaskId::Hopper, TaskId::Walker2d, TaskId::HalfCheetah, TaskId::Ant, TaskId::Humanoid, TaskId::InvertedDoublePendulum];
 
     /// The short name of the command line (`hopper`, `half_cheetah`, …).
     pub fn name(self) -> &'static str {
@@ -109,7 +110,11 @@ impl TaskSpec {
         }
         TaskId::parse(name).map(|task| Self { task, version: GymVersion::V5 }).map_err(|_| Error::UnknownTask {
             name: name.to_string(),
-            known: format!("{} (or a Gymnasium id, v5 or v4: {})", TaskId::ALL.map(TaskId::name).join(", "), TaskId::ALL.map(TaskId::gym_id).join(", ")),
+            known: format!(
+                "{} (or a Gymnasium id, v5 or v4: {})",
+                TaskId::ALL.map(TaskId::name).join(", "),
+                TaskId::ALL.map(TaskId::gym_id).join(", ")
+            ),
         })
     }
 

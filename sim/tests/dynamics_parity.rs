@@ -23,7 +23,9 @@ fn one_step_errors(task: TaskId, physics: Physics) -> (f64, f64, f64, f64) {
     let g = golden(task);
     let model = Model::builtin(task).unwrap();
     let mut world = World::new(model, physics).unwrap();
-    let scale = (g.states.iter().map(|s| norm(s.next_qvel.iter().zip(&s.qvel).map(|(a, b)| a - b)).powi(2)).sum::<f64>() / g.states.len() as f64).sqrt();
+    let scale = (g.states.iter().map(|s| norm(s.next_qvel.iter().zip(&s.qvel).map(|(a, b)| a - b)).powi(2)).sum::<f64>()
+        / g.states.len() as f64)
+        .sqrt();
     let (mut errors, mut with_contact, mut without) = (Vec::new(), Vec::new(), Vec::new());
     for s in &g.states {
         world.set_ctrl(&s.action).unwrap();
@@ -34,7 +36,11 @@ fn one_step_errors(task: TaskId, physics: Physics) -> (f64, f64, f64, f64) {
         let e = norm(world.qvel().iter().zip(&s.next_qvel).map(|(a, b)| a - b)) / scale;
         errors.push(e);
         let contact = world.cfrc_ext().iter().flatten().any(|f| *f != 0.0);
-        if contact { with_contact.push(e) } else { without.push(e) }
+        if contact {
+            with_contact.push(e)
+        } else {
+            without.push(e)
+        }
     }
     (quantile(&mut errors, 0.5), quantile(&mut errors, 0.9), quantile(&mut with_contact, 0.5), quantile(&mut without, 0.5))
 }
@@ -107,7 +113,16 @@ task_tests!(TaskId::Walker2d, walker2d_one_step_native, walker2d_one_step_rapier
 task_tests!(TaskId::HalfCheetah, half_cheetah_one_step_native, half_cheetah_one_step_rapier, half_cheetah_stays_finite_rapier, 0.25, 1.0);
 task_tests!(TaskId::Ant, ant_one_step_native, ant_one_step_rapier, ant_stays_finite_rapier, 0.25, 1.0);
 task_tests!(TaskId::Humanoid, humanoid_one_step_native, humanoid_one_step_rapier, humanoid_stays_finite_rapier, 0.25, 1.0);
-task_tests!(TaskId::InvertedDoublePendulum, pendulum_one_step_native, pendulum_one_step_rapier, pendulum_stays_finite_rapier, 0.10, 1.0, 1e-6, 1.0);
+task_tests!(
+    TaskId::InvertedDoublePendulum,
+    pendulum_one_step_native,
+    pendulum_one_step_rapier,
+    pendulum_stays_finite_rapier,
+    0.10,
+    1.0,
+    1e-6,
+    1.0
+);
 
 /// A body pushed along the floor stops, on both backends: from the reference pose with 1 m/s
 /// along x and zero controls, friction must bring the root's horizontal velocity under 0.05 m/s
@@ -115,7 +130,9 @@ task_tests!(TaskId::InvertedDoublePendulum, pendulum_one_step_native, pendulum_o
 /// trees at all: the Hopper and Walker2d kept sliding at 0.99 and 0.76 m/s; `physics/rapier/joint_chains.rs`.)
 #[test]
 fn planar_bodies_feel_floor_friction() {
-    for (task, physics) in [TaskId::Hopper, TaskId::Walker2d, TaskId::HalfCheetah, TaskId::Ant].into_iter().flat_map(|t| Physics::ALL.map(|p| (t, p))) {
+    for (task, physics) in
+        [TaskId::Hopper, TaskId::Walker2d, TaskId::HalfCheetah, TaskId::Ant].into_iter().flat_map(|t| Physics::ALL.map(|p| (t, p)))
+    {
         let model = Model::builtin(task).unwrap();
         let mut world = World::new(model.clone(), physics).unwrap();
         let qpos: Vec<f64> = model.companion.joint.iter().flat_map(|j| j.qpos0.clone()).collect();

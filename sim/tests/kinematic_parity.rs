@@ -30,7 +30,18 @@ fn check(task: TaskId, physics: Physics) {
         Physics::Rapier => (World::rapier(model, RapierSettings::default()).unwrap(), RAPIER_TOL),
         Physics::Native => (World::new(model, Physics::Native).unwrap(), NATIVE_TOL),
     };
-    let mut worst: Vec<(&str, f64)> = vec![("qpos", 0.0), ("qvel", 0.0), ("xpos", 0.0), ("xquat", 0.0), ("xipos", 0.0), ("subtree_com", 0.0), ("cinert", 0.0), ("cvel", 0.0), ("site_xpos", 0.0), ("qfrc_actuator", 0.0)];
+    let mut worst: Vec<(&str, f64)> = vec![
+        ("qpos", 0.0),
+        ("qvel", 0.0),
+        ("xpos", 0.0),
+        ("xquat", 0.0),
+        ("xipos", 0.0),
+        ("subtree_com", 0.0),
+        ("cinert", 0.0),
+        ("cvel", 0.0),
+        ("site_xpos", 0.0),
+        ("qfrc_actuator", 0.0),
+    ];
     for s in &g.states {
         world.set_state(&s.qpos, &s.qvel).unwrap();
         world.set_ctrl(&s.action).unwrap();
@@ -43,10 +54,13 @@ fn check(task: TaskId, physics: Physics) {
         }
         let quat_sign = |mine: Vec<f64>, theirs: &[f64]| -> Vec<f64> {
             // q and −q are the same rotation.
-            mine.chunks(4).zip(theirs.chunks(4)).flat_map(|(a, b)| {
-                let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
-                a.iter().map(move |x| if dot < 0.0 { -x } else { *x }).collect::<Vec<_>>()
-            }).collect()
+            mine.chunks(4)
+                .zip(theirs.chunks(4))
+                .flat_map(|(a, b)| {
+                    let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+                    a.iter().map(move |x| if dot < 0.0 { -x } else { *x }).collect::<Vec<_>>()
+                })
+                .collect()
         };
         let mut qpos = world.qpos().to_vec();
         if world.nq() != world.nv() && physics == Physics::Rapier {

@@ -36,7 +36,14 @@ fn check(task: TaskId) {
             assert!(close(com[k], expected), "{} {}: COM[{k}] {} vs {expected}", task.name(), gb.name, com[k]);
         }
         for k in 0..9 {
-            assert!((inertia[k] - gb.inertia[k]).abs() <= INERTIA_TOL * gb.inertia.iter().fold(1e-3f64, |a, b| a.max(b.abs())), "{} {}: inertia[{k}] {} vs {}", task.name(), gb.name, inertia[k], gb.inertia[k]);
+            assert!(
+                (inertia[k] - gb.inertia[k]).abs() <= INERTIA_TOL * gb.inertia.iter().fold(1e-3f64, |a, b| a.max(b.abs())),
+                "{} {}: inertia[{k}] {} vs {}",
+                task.name(),
+                gb.name,
+                inertia[k],
+                gb.inertia[k]
+            );
         }
     }
     for (gj, j) in g.joints.iter().zip(&c.joint) {
@@ -46,7 +53,12 @@ fn check(task: TaskId) {
         }
         assert_eq!(j.limited, gj.limited, "{} {}: limited", task.name(), j.name);
         assert!(close(j.range[0], gj.range[0]) && close(j.range[1], gj.range[1]), "{} {}: range", task.name(), j.name);
-        assert!(close(j.damping, gj.damping) && close(j.armature, gj.armature) && close(j.stiffness, gj.stiffness), "{} {}", task.name(), j.name);
+        assert!(
+            close(j.damping, gj.damping) && close(j.armature, gj.armature) && close(j.stiffness, gj.stiffness),
+            "{} {}",
+            task.name(),
+            j.name
+        );
     }
     let (damping, armature) = world.dof_damping_armature();
     for (gj, j) in g.joints.iter().zip(&c.joint) {

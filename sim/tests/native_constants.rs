@@ -17,7 +17,10 @@ fn invweight0_equals_mujocos() {
         let g = golden(task).model;
         let world = NativeWorld::new(&Model::builtin(task).unwrap()).unwrap();
         let body: Vec<f64> = world.body_invweight0().iter().flatten().copied().collect();
-        for (what, ours, theirs) in [("body_invweight0", body.as_slice(), g.body_invweight0.as_slice()), ("dof_invweight0", world.dof_invweight0(), g.dof_invweight0.as_slice())] {
+        for (what, ours, theirs) in [
+            ("body_invweight0", body.as_slice(), g.body_invweight0.as_slice()),
+            ("dof_invweight0", world.dof_invweight0(), g.dof_invweight0.as_slice()),
+        ] {
             assert_eq!(ours.len(), theirs.len(), "{}: {what} length", task.name());
             let worst = ours.iter().zip(theirs).map(|(a, b)| (a - b).abs() / b.abs().max(1e-300)).fold(0.0, f64::max);
             println!("{}: {what} worst relative error {worst:.1e}", task.name());

@@ -46,16 +46,35 @@ fn check(task: TaskId) {
                 .unwrap_or_else(|| panic!("{at}: MuJoCo's contact between geoms {:?} is missing", theirs.geom));
             used[best.0] = true;
             let c = best.1;
-            let e = [(c.dist - theirs.dist).abs(), gap(&c.pos, &theirs.pos), gap(&c.frame, &theirs.frame), (c.includemargin - theirs.includemargin).abs()];
-            assert!(e.iter().all(|x| *x <= TOL), "{at}: contact {:?} differs (dist, pos, frame, margin errors {e:?})\nours {c:?}\nMuJoCo dist {} pos {:?} frame {:?}", c.geom, theirs.dist, theirs.pos, theirs.frame);
+            let e = [
+                (c.dist - theirs.dist).abs(),
+                gap(&c.pos, &theirs.pos),
+                gap(&c.frame, &theirs.frame),
+                (c.includemargin - theirs.includemargin).abs(),
+            ];
+            assert!(
+                e.iter().all(|x| *x <= TOL),
+                "{at}: contact {:?} differs (dist, pos, frame, margin errors {e:?})\nours {c:?}\nMuJoCo dist {} pos {:?} frame {:?}",
+                c.geom,
+                theirs.dist,
+                theirs.pos,
+                theirs.frame
+            );
             assert_eq!(c.dim, theirs.dim, "{at}: contact {:?} dim", c.geom);
             worst = e.iter().fold(worst, |a, b| a.max(*b));
             contacts += 1;
         }
         let rows = world.row_counts();
-        assert_eq!((rows.frictionloss, rows.limit, rows.contact), (s.rows.frictionloss, s.rows.limit, s.rows.contact), "{at}: constraint rows (friction loss, limit, contact)");
+        assert_eq!(
+            (rows.frictionloss, rows.limit, rows.contact),
+            (s.rows.frictionloss, s.rows.limit, s.rows.contact),
+            "{at}: constraint rows (friction loss, limit, contact)"
+        );
     }
-    println!("{}: {compared} states compared ({contacts} contacts, worst error {worst:.1e}), {grazing} grazing states skipped", task.name());
+    println!(
+        "{}: {compared} states compared ({contacts} contacts, worst error {worst:.1e}), {grazing} grazing states skipped",
+        task.name()
+    );
     assert!(compared * 10 >= g.states.len() * 9, "{}: only {compared} of {} states compared", task.name(), g.states.len());
 }
 

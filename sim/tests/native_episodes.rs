@@ -60,7 +60,11 @@ fn check(task: TaskId) {
         let (length, ret, _) = run(env.as_mut(), std::iter::repeat(zero.clone()));
         println!("{at}: zero actions: {length} steps, return {ret:.6} (MuJoCo {} steps, {:.6})", e.zero_length, e.zero_return);
         assert_eq!(length, e.zero_length, "{at}: the zero-action episode ends at step {length}, MuJoCo's at {}", e.zero_length);
-        assert!((ret - e.zero_return).abs() <= 1e-3 * e.zero_return.abs().max(1.0), "{at}: zero-action return {ret}, MuJoCo {}", e.zero_return);
+        assert!(
+            (ret - e.zero_return).abs() <= 1e-3 * e.zero_return.abs().max(1.0),
+            "{at}: zero-action return {ret}, MuJoCo {}",
+            e.zero_return
+        );
 
         start(env.as_mut(), e, task);
         let (length, ret, _) = run(env.as_mut(), e.random_actions.iter().cloned());
@@ -73,7 +77,8 @@ fn check(task: TaskId) {
         // The horizon of 1% agreement with termination off.
         start(free.as_mut(), e, task);
         let (_, _, ours) = run(free.as_mut(), e.random_actions.iter().cloned());
-        let first_apart = ours.iter().zip(&e.random_rewards).position(|(a, b)| (a - b).abs() > 1e-6 * (1.0 + b.abs())).unwrap_or(ours.len());
+        let first_apart =
+            ours.iter().zip(&e.random_rewards).position(|(a, b)| (a - b).abs() > 1e-6 * (1.0 + b.abs())).unwrap_or(ours.len());
         let (mut r_ours, mut r_theirs, mut magnitude, mut horizon) = (0.0, 0.0, 0.0, 0);
         for (a, b) in ours.iter().zip(&e.random_rewards) {
             r_ours += a;
@@ -95,7 +100,11 @@ fn check(task: TaskId) {
         if task == TaskId::HalfCheetah {
             assert!(horizon >= e.chaos_horizon, "{at}: returns agree for {horizon} steps, MuJoCo repeats itself for {}", e.chaos_horizon);
         } else {
-            assert!(horizon >= e.random_length.min(e.random_rewards.len()), "{at}: returns agree for {horizon} steps, fewer than the episode's {}", e.random_length);
+            assert!(
+                horizon >= e.random_length.min(e.random_rewards.len()),
+                "{at}: returns agree for {horizon} steps, fewer than the episode's {}",
+                e.random_length
+            );
         }
     }
 }

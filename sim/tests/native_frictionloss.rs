@@ -15,7 +15,9 @@ use sim::physics::NativeWorld;
 fn friction_loss_rows_solve_to_mujocos_answer() {
     let (g, model) = golden_variant("hopper_frictionloss");
     let mut world = NativeWorld::new(&model).unwrap();
-    let scale = (g.states.iter().map(|s| norm(s.next_qvel.iter().zip(&s.qvel).map(|(a, b)| a - b)).powi(2)).sum::<f64>() / g.states.len() as f64).sqrt();
+    let scale = (g.states.iter().map(|s| norm(s.next_qvel.iter().zip(&s.qvel).map(|(a, b)| a - b)).powi(2)).sum::<f64>()
+        / g.states.len() as f64)
+        .sqrt();
     let (mut errors, mut worst_qacc, mut with_friction) = (Vec::new(), 0.0f64, 0);
     for s in &g.states {
         let at = format!("seed {} t {}", s.seed, s.t);
@@ -27,7 +29,12 @@ fn friction_loss_rows_solve_to_mujocos_answer() {
         let qacc_scale = 1.0 + s.qacc.iter().fold(0.0f64, |a, b| a.max(b.abs()));
         worst_qacc = worst_qacc.max(max_abs_diff(world.qacc(), &s.qacc) / qacc_scale);
         let force_scale = 1.0 + s.qfrc_constraint.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-        assert!(max_abs_diff(world.qfrc_constraint(), &s.qfrc_constraint) <= 1e-7 * force_scale, "{at}: qfrc_constraint {:?} vs {:?}", world.qfrc_constraint(), s.qfrc_constraint);
+        assert!(
+            max_abs_diff(world.qfrc_constraint(), &s.qfrc_constraint) <= 1e-7 * force_scale,
+            "{at}: qfrc_constraint {:?} vs {:?}",
+            world.qfrc_constraint(),
+            s.qfrc_constraint
+        );
         for _ in 0..g.model.frame_skip {
             world.step().unwrap();
         }

@@ -58,7 +58,11 @@ fn saturated(task: TaskId) {
         for run in 0..5u64 {
             let mut world = World::new(model.clone(), Physics::Native).unwrap();
             let mut rng = rand_pcg::Pcg64::seed_from_u64(run);
-            let qpos: Vec<f64> = reset.reset_qpos.iter().map(|q| if run == 0 { *q } else { q + 1e-15 * <StandardNormal as Distribution<f64>>::sample(&StandardNormal, &mut rng) }).collect();
+            let qpos: Vec<f64> = reset
+                .reset_qpos
+                .iter()
+                .map(|q| if run == 0 { *q } else { q + 1e-15 * <StandardNormal as Distribution<f64>>::sample(&StandardNormal, &mut rng) })
+                .collect();
             world.set_state(&qpos, &reset.reset_qvel).unwrap();
             let mut lowest = f64::INFINITY;
             for step in 0..10_000 {

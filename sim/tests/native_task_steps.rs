@@ -67,7 +67,11 @@ fn check(task: TaskId) {
             }
         }
     }
-    println!("{}: {} steps, worst relative observation error {worst:.1e}, contact-force block {worst_forces:.1e} of its norm", task.name(), g.env_steps.len());
+    println!(
+        "{}: {} steps, worst relative observation error {worst:.1e}, contact-force block {worst_forces:.1e} of its norm",
+        task.name(),
+        g.env_steps.len()
+    );
 }
 
 #[test]

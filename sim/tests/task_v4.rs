@@ -24,7 +24,14 @@ fn registry_parses_both_versions_and_names_the_valid_ones() {
 #[test]
 fn v4_dimensions() {
     for physics in Physics::ALL {
-        for (name, dim) in [("Hopper-v4", 11), ("Walker2d-v4", 17), ("HalfCheetah-v4", 17), ("Ant-v4", 27), ("Humanoid-v4", 376), ("InvertedDoublePendulum-v4", 11)] {
+        for (name, dim) in [
+            ("Hopper-v4", 11),
+            ("Walker2d-v4", 17),
+            ("HalfCheetah-v4", 17),
+            ("Ant-v4", 27),
+            ("Humanoid-v4", 376),
+            ("InvertedDoublePendulum-v4", 11),
+        ] {
             let mut env = make_on(name, physics).unwrap();
             assert_eq!(env.observation_dim(), dim, "{name}");
             let (obs, info) = env.reset(Some(0)).unwrap();
@@ -44,8 +51,34 @@ fn v4_info_keys() {
             ("Hopper-v4", &["x_position", "x_velocity"]),
             ("Walker2d-v4", &["x_position", "x_velocity"]),
             ("HalfCheetah-v4", &["reward_ctrl", "reward_run", "x_position", "x_velocity"]),
-            ("Ant-v4", &["distance_from_origin", "forward_reward", "reward_ctrl", "reward_forward", "reward_survive", "x_position", "x_velocity", "y_position", "y_velocity"]),
-            ("Humanoid-v4", &["distance_from_origin", "forward_reward", "reward_alive", "reward_linvel", "reward_quadctrl", "x_position", "x_velocity", "y_position", "y_velocity"]),
+            (
+                "Ant-v4",
+                &[
+                    "distance_from_origin",
+                    "forward_reward",
+                    "reward_ctrl",
+                    "reward_forward",
+                    "reward_survive",
+                    "x_position",
+                    "x_velocity",
+                    "y_position",
+                    "y_velocity",
+                ],
+            ),
+            (
+                "Humanoid-v4",
+                &[
+                    "distance_from_origin",
+                    "forward_reward",
+                    "reward_alive",
+                    "reward_linvel",
+                    "reward_quadctrl",
+                    "x_position",
+                    "x_velocity",
+                    "y_position",
+                    "y_velocity",
+                ],
+            ),
             ("InvertedDoublePendulum-v4", &[]),
         ];
         for (name, keys) in expected {
@@ -68,8 +101,13 @@ fn walker2d_v4_model_differs_only_in_the_right_foot_friction() {
     for (a, b) in c4.body.iter().zip(&c5.body) {
         assert_eq!((a.name.as_str(), a.mass), (b.name.as_str(), b.mass));
     }
-    let differing: Vec<(&str, f64, f64)> =
-        c4.geom.iter().zip(&c5.geom).filter(|(a, b)| a.friction != b.friction).map(|(a, b)| (a.name.as_str(), a.friction[0], b.friction[0])).collect();
+    let differing: Vec<(&str, f64, f64)> = c4
+        .geom
+        .iter()
+        .zip(&c5.geom)
+        .filter(|(a, b)| a.friction != b.friction)
+        .map(|(a, b)| (a.name.as_str(), a.friction[0], b.friction[0]))
+        .collect();
     assert_eq!(differing, vec![("foot_geom", 0.9, 1.9)]);
 }
 
@@ -103,7 +141,13 @@ fn episodes(env: &mut dyn Env, seed: u64, episodes: usize, key: &str) -> Vec<(f6
 #[test]
 fn v4_returns_are_v5_returns_plus_the_bonus_rule() {
     for physics in Physics::ALL {
-        for (task, bonus) in [(TaskId::Hopper, 1.0), (TaskId::HalfCheetah, 0.0), (TaskId::Ant, 1.0), (TaskId::Humanoid, 5.0), (TaskId::InvertedDoublePendulum, 10.0)] {
+        for (task, bonus) in [
+            (TaskId::Hopper, 1.0),
+            (TaskId::HalfCheetah, 0.0),
+            (TaskId::Ant, 1.0),
+            (TaskId::Humanoid, 5.0),
+            (TaskId::InvertedDoublePendulum, 10.0),
+        ] {
             let mut v4 = make_on(&TaskSpec { task, version: GymVersion::V4 }.gym_id(), physics).unwrap();
             let mut v5 = make_on(task.gym_id(), physics).unwrap();
             let (r4, r5) = (episodes(&mut v4, 3, 4, ""), episodes(&mut v5, 3, 4, "reward_contact"));

@@ -93,7 +93,10 @@ fn bench_update(algo: AlgoId, spec: TaskSpec, threads: usize, updates: usize) ->
         agent.update(&batch, &mut rng)?;
     }
     let rate = updates as f64 / start.elapsed().as_secs_f64();
-    println!("{}", serde_json::json!({ "algo": algo.name(), "task": spec.name(), "threads": threads, "updates_per_s": (rate * 10.0).round() / 10.0 }));
+    println!(
+        "{}",
+        serde_json::json!({ "algo": algo.name(), "task": spec.name(), "threads": threads, "updates_per_s": (rate * 10.0).round() / 10.0 })
+    );
     Ok(())
 }
 

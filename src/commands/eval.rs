@@ -23,7 +23,8 @@ pub struct EvalArgs {
 /// Reads the run and writes nothing, so it can score a run that is still training (from its
 /// first checkpoint on).
 pub fn run(args: EvalArgs) -> Result<()> {
-    let is_checkpoint = args.run.file_name().is_some_and(|n| n == crate::checkpoint::LINK) && !args.run.join(crate::run_dir::CONFIG).exists();
+    let is_checkpoint =
+        args.run.file_name().is_some_and(|n| n == crate::checkpoint::LINK) && !args.run.join(crate::run_dir::CONFIG).exists();
     let run = match args.run.parent() {
         Some(parent) if is_checkpoint => parent,
         _ => args.run.as_path(),
@@ -33,6 +34,9 @@ pub fn run(args: EvalArgs) -> Result<()> {
     let episodes = trainer.evaluate_episodes(args.episodes as usize, false)?;
     let (returns, lengths): (Vec<f64>, Vec<usize>) = episodes.into_iter().unzip();
     let (mean, std) = crate::stats::mean_and_std(&returns);
-    println!("{}", serde_json::json!({ "physics": physics.name(), "episodes": returns.len(), "mean": mean, "std": std, "returns": returns, "lengths": lengths }));
+    println!(
+        "{}",
+        serde_json::json!({ "physics": physics.name(), "episodes": returns.len(), "mean": mean, "std": std, "returns": returns, "lengths": lengths })
+    );
     Ok(())
 }

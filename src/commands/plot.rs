@@ -5,8 +5,8 @@
 //! with a warning for each run that is incomplete.
 
 use anyhow::{bail, Result};
-use learn::algos::AlgoId;
 use clap::Args;
+use learn::algos::AlgoId;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::collections::BTreeMap;
@@ -50,8 +50,14 @@ fn read_curve(dir: &Path) -> Result<Curve> {
     }
     let points: Vec<(u64, f64)> = progress.map_or(Vec::new(), |p| p.records.iter().map(|r| (r.row.step, r.row.eval_mean.0)).collect());
     match points.last() {
-        None => eprintln!("warning: {} has no evaluation yet (of {} steps); it is left out of the curves and the table", dir.display(), cfg.steps),
-        Some(&(s, _)) if s < cfg.steps => eprintln!("warning: {} is incomplete: evaluated to step {s} of {}; its curve ends there", dir.display(), cfg.steps),
+        None => eprintln!(
+            "warning: {} has no evaluation yet (of {} steps); it is left out of the curves and the table",
+            dir.display(),
+            cfg.steps
+        ),
+        Some(&(s, _)) if s < cfg.steps => {
+            eprintln!("warning: {} is incomplete: evaluated to step {s} of {}; its curve ends there", dir.display(), cfg.steps)
+        }
         Some(_) => {}
     }
     Ok(Curve { env: cfg.env.0.name(), algo, seed: cfg.seed, points })
@@ -63,7 +69,8 @@ fn collect_runs(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
         if p.join("config.toml").exists() {
             out.push(p.clone());
         } else if p.is_dir() {
-            let mut children: Vec<PathBuf> = std::fs::read_dir(p)?.filter_map(|e| e.ok().map(|e| e.path())).filter(|c| c.join("config.toml").exists()).collect();
+            let mut children: Vec<PathBuf> =
+                std::fs::read_dir(p)?.filter_map(|e| e.ok().map(|e| e.path())).filter(|c| c.join("config.toml").exists()).collect();
             children.sort();
             out.extend(children);
         } else {
@@ -92,7 +99,8 @@ fn aggregate(curves: &[&Curve]) -> Vec<Point> {
 /// Runs `d2pc plot`.
 pub fn run(args: PlotArgs) -> Result<()> {
     let runs = collect_runs(&args.runs)?;
-    let curves: Vec<Curve> = runs.iter().map(|r| read_curve(r)).filter(|c| c.as_ref().map_or(true, |c| !c.points.is_empty())).collect::<Result<_>>()?;
+    let curves: Vec<Curve> =
+        runs.iter().map(|r| read_curve(r)).filter(|c| c.as_ref().map_or(true, |c| !c.points.is_empty())).collect::<Result<_>>()?;
     if curves.is_empty() {
         bail!("none of the {} runs has an evaluation yet", runs.len());
     }

@@ -217,7 +217,15 @@ impl Report for Console {
     fn evaluation(&mut self, e: &Evaluation) {
         self.last_eval = Some((e.mean, e.std));
         self.eval_secs += e.secs;
-        let line = format!("step {:>8}/{}  episode return {}  eval {} ± {}  ({})", e.step, self.total, progress::value(e.episode_return), progress::value(e.mean), progress::value(e.std), self.status());
+        let line = format!(
+            "step {:>8}/{}  episode return {}  eval {} ± {}  ({})",
+            e.step,
+            self.total,
+            progress::value(e.episode_return),
+            progress::value(e.mean),
+            progress::value(e.std),
+            self.status()
+        );
         match &self.bar {
             Some(bar) => bar.println(line),
             None => eprintln!("{line}"),

@@ -30,10 +30,27 @@ pub fn train_args(dir: &Path, steps: &str) -> Vec<String> {
 
 /// [`train_args`] on another task.
 pub fn train_args_on(env: &str, dir: &Path, steps: &str) -> Vec<String> {
-    let mut a: Vec<String> = ["train", "--env", env, "--algo", "td3", "--steps", steps, "--warmup-steps", "300", "--eval-every", "250", "--eval-episodes", "2", "--checkpoint-every", "500", "--run-dir"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let mut a: Vec<String> = [
+        "train",
+        "--env",
+        env,
+        "--algo",
+        "td3",
+        "--steps",
+        steps,
+        "--warmup-steps",
+        "300",
+        "--eval-every",
+        "250",
+        "--eval-episodes",
+        "2",
+        "--checkpoint-every",
+        "500",
+        "--run-dir",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     a.push(dir.display().to_string());
     a.extend(SMALL.iter().map(|s| s.to_string()));
     a

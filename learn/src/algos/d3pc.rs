@@ -44,7 +44,12 @@ impl Default for D3pcConfig {
 impl D3pcConfig {
     /// Table 2 with learning rates `lr`.
     pub fn with_lr(lr: f64) -> Self {
-        Self { common: CommonConfig { critic_lr: lr, ..CommonConfig::default() }, qd_lr: lr, n_bins: 20, exploration: BinExploration::default() }
+        Self {
+            common: CommonConfig { critic_lr: lr, ..CommonConfig::default() },
+            qd_lr: lr,
+            n_bins: 20,
+            exploration: BinExploration::default(),
+        }
     }
 }
 

@@ -136,4 +136,3 @@ impl Agent for D3pcCa {
         Ok(())
     }
 }
-

@@ -245,9 +245,10 @@ impl AlgoId {
     /// Parses a name (case-insensitive, `-` or `_`); the error lists the valid names.
     pub fn parse(name: &str) -> Result<Self> {
         let norm = name.to_ascii_lowercase().replace('-', "_");
-        Self::ALL.into_iter().find(|a| a.name() == norm).ok_or_else(|| {
-            Error::Config(format!("unknown algorithm `{name}`; valid: {}", Self::ALL.map(AlgoId::name).join(", ")))
-        })
+        Self::ALL
+            .into_iter()
+            .find(|a| a.name() == norm)
+            .ok_or_else(|| Error::Config(format!("unknown algorithm `{name}`; valid: {}", Self::ALL.map(AlgoId::name).join(", "))))
     }
 }
 
@@ -331,7 +332,10 @@ pub(crate) fn with_critics<'a>(mut nets: Vec<(String, &'a TrainedNet)>, critics:
 }
 
 /// [`with_critics`], mutable.
-pub(crate) fn with_critics_mut<'a>(mut nets: Vec<(String, &'a mut TrainedNet)>, critics: &'a mut Critics) -> Vec<(String, &'a mut TrainedNet)> {
+pub(crate) fn with_critics_mut<'a>(
+    mut nets: Vec<(String, &'a mut TrainedNet)>,
+    critics: &'a mut Critics,
+) -> Vec<(String, &'a mut TrainedNet)> {
     nets.extend(critics.nets.iter_mut().enumerate().map(|(j, n)| (format!("q{}", j + 1), n)));
     nets
 }

@@ -36,7 +36,13 @@ crate::described! {
 
 impl Default for SacConfig {
     fn default() -> Self {
-        Self { common: CommonConfig { critic_lr: 3e-4, ..CommonConfig::default() }, actor_lr: 3e-4, alpha_lr: 3e-4, initial_log_alpha: 0.0, target_entropy: None }
+        Self {
+            common: CommonConfig { critic_lr: 3e-4, ..CommonConfig::default() },
+            actor_lr: 3e-4,
+            alpha_lr: 3e-4,
+            initial_log_alpha: 0.0,
+            target_entropy: None,
+        }
     }
 }
 
@@ -96,7 +102,13 @@ impl Sac {
     /// A fresh agent.
     pub fn new(cfg: SacConfig, obs_dim: usize, act_dim: usize, rng: &mut SeededRng) -> Result<Self> {
         let c = &cfg.common;
-        let actor = TrainedNet::new(&layer_sizes(obs_dim, &c.hidden, 2 * act_dim), Activation::Identity, false, AdamConfig::with_lr(cfg.actor_lr), rng);
+        let actor = TrainedNet::new(
+            &layer_sizes(obs_dim, &c.hidden, 2 * act_dim),
+            Activation::Identity,
+            false,
+            AdamConfig::with_lr(cfg.actor_lr),
+            rng,
+        );
         let critics = Critics::new(2, obs_dim, act_dim, &c.hidden, AdamConfig::with_lr(c.critic_lr), rng);
         let log_alpha = BoundedScalar::new(cfg.initial_log_alpha, f64::MIN, f64::MAX, AdamConfig::with_lr(cfg.alpha_lr))?;
         Ok(Self { target_entropy: cfg.target_entropy.unwrap_or(-(act_dim as f64)), par: c.par(), act_dim, actor, critics, log_alpha, cfg })

@@ -106,7 +106,10 @@ impl Algorithm for Sd2pcConfig {
         finite("log_alpha_min", self.log_alpha_min)?;
         finite("log_alpha_max", self.log_alpha_max)?;
         if self.log_alpha_min >= self.log_alpha_max {
-            return Err(Error::Config(format!("log_alpha_min = {} is not below log_alpha_max = {}", self.log_alpha_min, self.log_alpha_max)));
+            return Err(Error::Config(format!(
+                "log_alpha_min = {} is not below log_alpha_max = {}",
+                self.log_alpha_min, self.log_alpha_max
+            )));
         }
         within("initial_log_alpha", self.initial_log_alpha, self.log_alpha_min, self.log_alpha_max)?;
         positive("alpha_lr", self.alpha_lr)
@@ -145,7 +148,13 @@ impl Sd2pc {
     /// A fresh agent.
     pub fn new(cfg: Sd2pcConfig, obs_dim: usize, act_dim: usize, rng: &mut SeededRng) -> Result<Self> {
         let c = &cfg.common;
-        let policy = TrainedNet::new(&layer_sizes(obs_dim, &c.hidden, act_dim * cfg.n_bins), Activation::Identity, true, AdamConfig::with_lr(cfg.policy_lr), rng);
+        let policy = TrainedNet::new(
+            &layer_sizes(obs_dim, &c.hidden, act_dim * cfg.n_bins),
+            Activation::Identity,
+            true,
+            AdamConfig::with_lr(cfg.policy_lr),
+            rng,
+        );
         let critics = Critics::new(2, obs_dim, act_dim, &c.hidden, AdamConfig::with_lr(c.critic_lr), rng);
         let log_alpha = BoundedScalar::new(cfg.initial_log_alpha, cfg.log_alpha_min, cfg.log_alpha_max, AdamConfig::with_lr(cfg.alpha_lr))?;
         Ok(Self { grid: BinGrid::new(cfg.n_bins)?, par: c.par(), act_dim, policy, critics, log_alpha, cfg, buf: Buffers::default() })
@@ -214,9 +223,11 @@ impl Sd2pc {
         b.grad.resize(b.logits.len(), 0.0);
         let alpha = self.alpha();
         let loss = if self.cfg.kl_loss {
-            sd2pc_kl_policy_loss(&b.probs, &b.log_probs, &b.q_variants, alpha, m, n, &mut b.grad) // eq. 30
+            sd2pc_kl_policy_loss(&b.probs, &b.log_probs, &b.q_variants, alpha, m, n, &mut b.grad)
+        // eq. 30
         } else {
-            sd2pc_policy_loss(&b.probs, &b.log_probs, &b.q_variants, alpha, m, n, &mut b.grad) // eq. 24
+            sd2pc_policy_loss(&b.probs, &b.log_probs, &b.q_variants, alpha, m, n, &mut b.grad)
+            // eq. 24
         };
         if !loss.is_finite() {
             self.buf = b;

@@ -114,7 +114,8 @@ impl Td3 {
     pub(crate) fn with_id(id: AlgoId, cfg: Td3Config, obs_dim: usize, act_dim: usize, rng: &mut SeededRng) -> Result<Self> {
         let c = &cfg.common;
         let actor = DeterministicActor::new(obs_dim, act_dim, &c.hidden, AdamConfig::with_lr(cfg.actor_lr), rng);
-        let critics = Critics::new(if cfg.twin_critics { 2 } else { 1 }, obs_dim, act_dim, &c.hidden, AdamConfig::with_lr(c.critic_lr), rng);
+        let critics =
+            Critics::new(if cfg.twin_critics { 2 } else { 1 }, obs_dim, act_dim, &c.hidden, AdamConfig::with_lr(c.critic_lr), rng);
         Ok(Self { id, par: c.par(), actor, critics, cfg, updates: 0, next_actions: Vec::new(), q: Vec::new(), y: Vec::new() })
     }
 

@@ -27,7 +27,13 @@ impl DeterministicActor {
         let mut sizes = vec![obs_dim];
         sizes.extend_from_slice(hidden);
         sizes.push(act_dim);
-        Self { net: TrainedNet::new(&sizes, Activation::Tanh, true, adam, rng), actions: Vec::new(), q: Vec::new(), dq: Vec::new(), grad: Vec::new() }
+        Self {
+            net: TrainedNet::new(&sizes, Activation::Tanh, true, adam, rng),
+            actions: Vec::new(),
+            q: Vec::new(),
+            dq: Vec::new(),
+            grad: Vec::new(),
+        }
     }
 
     /// One step on `J_p = −mean_b Q_1(s_b, μ_p(s_b))` (TD3 paper, eq. 6's deterministic policy gradient).

@@ -49,7 +49,11 @@ impl Critics {
     /// Runs `work(critic, its scratch, input, par)` for every critic. With several threads the
     /// critics run side by side, the threads divided among them: they are independent, and one
     /// small product split across threads gains far less than two products on a thread each.
-    fn for_each_critic<R: Send>(&mut self, par: Par, work: impl Fn(&mut TrainedNet, &mut CriticScratch, &[f32], Par) -> R + Sync) -> Vec<R> {
+    fn for_each_critic<R: Send>(
+        &mut self,
+        par: Par,
+        work: impl Fn(&mut TrainedNet, &mut CriticScratch, &[f32], Par) -> R + Sync,
+    ) -> Vec<R> {
         let threads = match par {
             Par::Seq => 1,
             Par::Rayon(n) => n.get(),

@@ -110,7 +110,16 @@ pub fn critic_on_coordinate_variants<T: Real>(
         Par::Rayon(n) => n.get().min(batch),
     };
     scratch.workers.resize_with(threads, WorkerScratch::default);
-    let shared = Shared { critic, base_pre: &scratch.base_pre, action_cols: &scratch.action_cols, input: &scratch.input, s_dim, m_dim, bins, baseline_only: scratch.baseline_only };
+    let shared = Shared {
+        critic,
+        base_pre: &scratch.base_pre,
+        action_cols: &scratch.action_cols,
+        input: &scratch.input,
+        s_dim,
+        m_dim,
+        bins,
+        baseline_only: scratch.baseline_only,
+    };
     if threads == 1 {
         shared.eval_states(0..batch, out, &mut scratch.workers[0]);
     } else {

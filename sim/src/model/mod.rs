@@ -315,10 +315,7 @@ pub struct SiteInfo {
 
 macro_rules! embedded {
     ($name:literal) => {
-        (
-            include_str!(concat!("../../../models/", $name, ".urdf")),
-            include_str!(concat!("../../../models/", $name, ".toml")),
-        )
+        (include_str!(concat!("../../../models/", $name, ".urdf")), include_str!(concat!("../../../models/", $name, ".toml")))
     };
 }
 
@@ -327,9 +324,9 @@ impl Model {
     /// (`contype1 & conaffinity2 | contype2 & conaffinity1` non-zero).
     pub fn has_contact_pairs(&self) -> bool {
         let g = &self.companion.geom;
-        g.iter().enumerate().any(|(i, a)| {
-            g[i + 1..].iter().any(|b| a.body != b.body && (a.contype & b.conaffinity | b.contype & a.conaffinity) != 0)
-        })
+        g.iter()
+            .enumerate()
+            .any(|(i, a)| g[i + 1..].iter().any(|b| a.body != b.body && (a.contype & b.conaffinity | b.contype & a.conaffinity) != 0))
     }
 
     /// The committed model of `task`, embedded in the binary.
@@ -366,7 +363,8 @@ impl Model {
     /// A model from the two files' contents; `what` names it in errors.
     pub fn from_strings(urdf: &str, companion: &str, what: &str) -> Result<Self> {
         let urdf = urdf_rs::read_from_string(urdf).map_err(|e| Error::Model { what: what.to_string(), reason: format!("URDF: {e}") })?;
-        let companion: Companion = toml::from_str(companion).map_err(|e| Error::Model { what: what.to_string(), reason: format!("companion TOML: {e}") })?;
+        let companion: Companion =
+            toml::from_str(companion).map_err(|e| Error::Model { what: what.to_string(), reason: format!("companion TOML: {e}") })?;
         let model = Self { urdf, companion };
         model.validate(what)?;
         Ok(model)
@@ -392,7 +390,12 @@ impl Model {
         }
         let nq: usize = c.joint.iter().map(|j| j.qpos0.len()).sum();
         if nq != c.model.nq || c.actuator.len() != c.model.nu {
-            return bad(format!("nq/nu mismatch: joints give nq = {nq}, actuators {}, expected {} and {}", c.actuator.len(), c.model.nq, c.model.nu));
+            return bad(format!(
+                "nq/nu mismatch: joints give nq = {nq}, actuators {}, expected {} and {}",
+                c.actuator.len(),
+                c.model.nq,
+                c.model.nu
+            ));
         }
         Ok(())
     }

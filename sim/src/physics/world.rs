@@ -46,7 +46,10 @@ impl fmt::Display for Physics {
 impl FromStr for Physics {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
-        Physics::ALL.into_iter().find(|p| p.name() == s).ok_or_else(|| Error::BadInput { what: "physics".into(), reason: format!("`{s}` is not a backend, expected `native` or `rapier`") })
+        Physics::ALL.into_iter().find(|p| p.name() == s).ok_or_else(|| Error::BadInput {
+            what: "physics".into(),
+            reason: format!("`{s}` is not a backend, expected `native` or `rapier`"),
+        })
     }
 }
 
@@ -344,7 +347,10 @@ fn check(what: &str, v: &[f64], n: usize, f32_range: bool) -> Result<()> {
     }
     if f32_range {
         if let Some(i) = v.iter().position(|x| x.abs() > f32::MAX as f64) {
-            return Err(Error::BadInput { what: what.into(), reason: format!("entry {i} is {:e}, beyond the Rapier backend's f32 range (magnitude at most {:e})", v[i], f32::MAX) });
+            return Err(Error::BadInput {
+                what: what.into(),
+                reason: format!("entry {i} is {:e}, beyond the Rapier backend's f32 range (magnitude at most {:e})", v[i], f32::MAX),
+            });
         }
     }
     Ok(())

@@ -79,7 +79,8 @@ impl Task for Ant {
         TaskId::Ant
     }
     fn observation_dim(&self) -> usize {
-        27 + if self.cfg.exclude_current_positions_from_observation { 0 } else { 2 } + if self.cfg.include_cfrc_ext_in_observation { 78 } else { 0 }
+        27 + if self.cfg.exclude_current_positions_from_observation { 0 } else { 2 }
+            + if self.cfg.include_cfrc_ext_in_observation { 78 } else { 0 }
     }
     fn observe(&self, world: &World) -> Vec<f64> {
         let skip = if self.cfg.exclude_current_positions_from_observation { 2 } else { 0 };

@@ -42,7 +42,11 @@ impl Task for HalfCheetah {
         TaskId::HalfCheetah
     }
     fn observation_dim(&self) -> usize {
-        if self.cfg.exclude_current_positions_from_observation { 17 } else { 18 }
+        if self.cfg.exclude_current_positions_from_observation {
+            17
+        } else {
+            18
+        }
     }
     fn observe(&self, world: &World) -> Vec<f64> {
         let skip = usize::from(self.cfg.exclude_current_positions_from_observation);
@@ -62,7 +66,12 @@ impl Task for HalfCheetah {
         }
     }
     fn info(&self, s: &StepContext, r: &Reward) -> Info {
-        Info::from([("x_position", s.world.qpos()[0]), ("x_velocity", s.velocity[0]), ("reward_forward", r.forward), ("reward_ctrl", -r.ctrl_cost)])
+        Info::from([
+            ("x_position", s.world.qpos()[0]),
+            ("x_velocity", s.velocity[0]),
+            ("reward_forward", r.forward),
+            ("reward_ctrl", -r.ctrl_cost),
+        ])
     }
     fn reset_noise(&self) -> ResetNoise {
         ResetNoise::UniformGaussian(self.cfg.reset_noise_scale)

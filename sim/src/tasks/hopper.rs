@@ -71,7 +71,11 @@ impl Task for Hopper {
         TaskId::Hopper
     }
     fn observation_dim(&self) -> usize {
-        if self.cfg.exclude_current_positions_from_observation { 11 } else { 12 }
+        if self.cfg.exclude_current_positions_from_observation {
+            11
+        } else {
+            12
+        }
     }
     fn observe(&self, world: &World) -> Vec<f64> {
         planar::observe(world, self.cfg.exclude_current_positions_from_observation)
@@ -81,7 +85,14 @@ impl Task for Hopper {
     }
     fn reward(&self, s: &StepContext) -> Reward {
         let c = &self.cfg;
-        planar::reward(s, c.forward_reward_weight, c.ctrl_cost_weight, c.healthy_reward, self.is_healthy(s.world), c.terminate_when_unhealthy)
+        planar::reward(
+            s,
+            c.forward_reward_weight,
+            c.ctrl_cost_weight,
+            c.healthy_reward,
+            self.is_healthy(s.world),
+            c.terminate_when_unhealthy,
+        )
     }
     fn info(&self, s: &StepContext, r: &Reward) -> Info {
         planar::info(s, r)

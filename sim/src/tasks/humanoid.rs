@@ -86,7 +86,11 @@ impl Task for Humanoid {
         TaskId::Humanoid
     }
     fn observation_dim(&self) -> usize {
-        if self.cfg.exclude_current_positions_from_observation { 348 } else { 350 }
+        if self.cfg.exclude_current_positions_from_observation {
+            348
+        } else {
+            350
+        }
     }
     fn observe(&self, world: &World) -> Vec<f64> {
         let skip = if self.cfg.exclude_current_positions_from_observation { 2 } else { 0 };

@@ -208,7 +208,12 @@ impl<T: Task> Env for TaskEnv<T> {
             }
             ResetNoise::UniformGaussian(s) => {
                 let q = (0..nq).map(|i| self.qpos0[i] + self.rng.random_range(-s..=s)).collect();
-                (q, (0..nv).map(|_| s * <StandardNormal as Distribution<f64>>::sample(&StandardNormal, &mut self.rng)).collect::<Vec<f64>>())
+                (
+                    q,
+                    (0..nv)
+                        .map(|_| s * <StandardNormal as Distribution<f64>>::sample(&StandardNormal, &mut self.rng))
+                        .collect::<Vec<f64>>(),
+                )
             }
         };
         self.world.set_ctrl(&vec![0.0; self.low.len()])?;
@@ -220,7 +225,10 @@ impl<T: Task> Env for TaskEnv<T> {
     fn step(&mut self, action: &[f64]) -> Result<Step> {
         let name = self.task.id().name();
         if self.diverged {
-            return Err(Error::BadInput { what: format!("{name}: step"), reason: "the episode diverged; reset or set a state before stepping again".into() });
+            return Err(Error::BadInput {
+                what: format!("{name}: step"),
+                reason: "the episode diverged; reset or set a state before stepping again".into(),
+            });
         }
         check_action(name, action, self.low.len())?;
         let before = self.task.position(&self.world);
@@ -295,7 +303,10 @@ impl<T: Task> WorldEnv for TaskEnv<T> {
         let read_back: [(&str, &[f64]); 3] = [("qpos", self.world.qpos()), ("qvel", self.world.qvel()), ("observation", &obs)];
         for (what, values) in read_back {
             if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-                return Err(Error::BadInput { what: "state".into(), reason: format!("its {what} entry {i} reads back as {} in the simulator; expected values it can represent", values[i]) });
+                return Err(Error::BadInput {
+                    what: "state".into(),
+                    reason: format!("its {what} entry {i} reads back as {} in the simulator; expected values it can represent", values[i]),
+                });
             }
         }
         self.diverged = false;
@@ -320,7 +331,9 @@ pub fn make_task(spec: TaskSpec, physics: Physics) -> Result<Box<dyn WorldEnv>> 
         TaskId::HalfCheetah => Box::new(TaskEnv::on(HalfCheetah::new(HalfCheetahConfig::default()), physics)?),
         TaskId::Ant => Box::new(TaskEnv::on(Ant::new(AntConfig::default()), physics)?),
         TaskId::Humanoid => Box::new(TaskEnv::on(Humanoid::new(HumanoidConfig::default()), physics)?),
-        TaskId::InvertedDoublePendulum => Box::new(TaskEnv::on(InvertedDoublePendulum::new(InvertedDoublePendulumConfig::default()), physics)?),
+        TaskId::InvertedDoublePendulum => {
+            Box::new(TaskEnv::on(InvertedDoublePendulum::new(InvertedDoublePendulumConfig::default()), physics)?)
+        }
     })
 }
 
@@ -333,7 +346,9 @@ fn make_task_v4(id: TaskId, physics: Physics) -> Result<Box<dyn WorldEnv>> {
         TaskId::HalfCheetah => Box::new(TaskEnv::on(HalfCheetahV4(HalfCheetah::new(HalfCheetahConfig::default())), physics)?),
         TaskId::Ant => Box::new(TaskEnv::on(AntV4 { base: Ant::new(AntConfig::default()), use_contact_forces: false }, physics)?),
         TaskId::Humanoid => Box::new(TaskEnv::on(HumanoidV4(Humanoid::new(HumanoidConfig::default())), physics)?),
-        TaskId::InvertedDoublePendulum => Box::new(TaskEnv::on(InvertedDoublePendulumV4(InvertedDoublePendulum::new(InvertedDoublePendulumConfig::default())), physics)?),
+        TaskId::InvertedDoublePendulum => {
+            Box::new(TaskEnv::on(InvertedDoublePendulumV4(InvertedDoublePendulum::new(InvertedDoublePendulumConfig::default())), physics)?)
+        }
     })
 }
 

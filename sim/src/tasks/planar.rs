@@ -12,7 +12,14 @@ pub(crate) fn observe(world: &World, exclude_x: bool) -> Vec<f64> {
 }
 
 /// `forward_weight·ẋ + healthy_reward·[healthy] − ctrl_weight·Σa²`.
-pub(crate) fn reward(s: &StepContext, forward_weight: f64, ctrl_weight: f64, healthy_reward: f64, healthy: bool, terminate_when_unhealthy: bool) -> Reward {
+pub(crate) fn reward(
+    s: &StepContext,
+    forward_weight: f64,
+    ctrl_weight: f64,
+    healthy_reward: f64,
+    healthy: bool,
+    terminate_when_unhealthy: bool,
+) -> Reward {
     Reward {
         forward: forward_weight * s.velocity[0],
         survive: if healthy { healthy_reward } else { 0.0 },

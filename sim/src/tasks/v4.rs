@@ -127,7 +127,12 @@ impl Task for HalfCheetahV4 {
     }
     /// `reward_forward` was called `reward_run`.
     fn info(&self, s: &StepContext, r: &Reward) -> Info {
-        Info::from([("x_position", s.world.qpos()[0]), ("x_velocity", s.velocity[0]), ("reward_run", r.forward), ("reward_ctrl", -r.ctrl_cost)])
+        Info::from([
+            ("x_position", s.world.qpos()[0]),
+            ("x_velocity", s.velocity[0]),
+            ("reward_run", r.forward),
+            ("reward_ctrl", -r.ctrl_cost),
+        ])
     }
 }
 
@@ -179,7 +184,11 @@ impl Task for HumanoidV4 {
         TaskId::Humanoid
     }
     fn observation_dim(&self) -> usize {
-        if self.0.cfg.exclude_current_positions_from_observation { 376 } else { 378 }
+        if self.0.cfg.exclude_current_positions_from_observation {
+            376
+        } else {
+            378
+        }
     }
     /// v5's blocks with the world body (`cinert`, `cvel`, `cfrc_ext`) and the free-joint dofs
     /// (`qfrc_actuator`) kept.

@@ -66,7 +66,11 @@ impl Task for Walker2d {
         TaskId::Walker2d
     }
     fn observation_dim(&self) -> usize {
-        if self.cfg.exclude_current_positions_from_observation { 17 } else { 18 }
+        if self.cfg.exclude_current_positions_from_observation {
+            17
+        } else {
+            18
+        }
     }
     fn observe(&self, world: &World) -> Vec<f64> {
         planar::observe(world, self.cfg.exclude_current_positions_from_observation)
@@ -76,7 +80,14 @@ impl Task for Walker2d {
     }
     fn reward(&self, s: &StepContext) -> Reward {
         let c = &self.cfg;
-        planar::reward(s, c.forward_reward_weight, c.ctrl_cost_weight, c.healthy_reward, self.is_healthy(s.world), c.terminate_when_unhealthy)
+        planar::reward(
+            s,
+            c.forward_reward_weight,
+            c.ctrl_cost_weight,
+            c.healthy_reward,
+            self.is_healthy(s.world),
+            c.terminate_when_unhealthy,
+        )
     }
     fn info(&self, s: &StepContext, r: &Reward) -> Info {
         planar::info(s, r)

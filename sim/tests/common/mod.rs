@@ -178,7 +178,8 @@ pub fn golden_variant(name: &str) -> (GoldenStates, sim::model::Model) {
     let path = format!("{dir}/{name}.json");
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
     let golden = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
-    let model = sim::model::Model::from_files(format!("{dir}/models/{name}.urdf").as_ref(), format!("{dir}/models/{name}.toml").as_ref()).unwrap();
+    let model =
+        sim::model::Model::from_files(format!("{dir}/models/{name}.urdf").as_ref(), format!("{dir}/models/{name}.toml").as_ref()).unwrap();
     (golden, model)
 }
 

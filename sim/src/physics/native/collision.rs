@@ -60,7 +60,14 @@ pub(crate) fn collide(m: &NativeModel, d: &mut NativeData) {
             Collider::CapsuleCapsule => touches = capsule_capsule(c1, &mat1, s1, c2, &mat2, s2, reach),
         }
         for t in touches.into_iter().flatten() {
-            d.contacts.push(Contact { geom: [g1, g2], pair: p, dist: t.dist, pos: t.pos, frame: frame(t.normal, t.tangent), efc_address: None });
+            d.contacts.push(Contact {
+                geom: [g1, g2],
+                pair: p,
+                dist: t.dist,
+                pos: t.pos,
+                frame: frame(t.normal, t.tangent),
+                efc_address: None,
+            });
         }
     }
 }
@@ -69,7 +76,15 @@ pub(crate) fn collide(m: &NativeModel, d: &mut NativeData) {
 /// when it is shorter than ½), second tangent = normal × first.
 fn frame(normal: V3, tangent: V3) -> M3 {
     let (n, _) = normalize(normal);
-    let seed = if dot(tangent, tangent) < 0.25 { if n[1].abs() < 0.5 { [0.0, 1.0, 0.0] } else { [0.0, 0.0, 1.0] } } else { tangent };
+    let seed = if dot(tangent, tangent) < 0.25 {
+        if n[1].abs() < 0.5 {
+            [0.0, 1.0, 0.0]
+        } else {
+            [0.0, 0.0, 1.0]
+        }
+    } else {
+        tangent
+    };
     let (t1, _) = normalize(sub(seed, scale(n, dot(n, seed))));
     let t2 = cross(n, t1);
     [n[0], n[1], n[2], t1[0], t1[1], t1[2], t2[0], t2[1], t2[2]]
@@ -137,11 +152,25 @@ fn capsule_capsule(c1: V3, mat1: &M3, s1: V3, c2: V3, mat2: &M3, s2: V3, reach: 
     let (ends2, along) = {
         let (e_plus, e_minus) = (add(c2, a2), sub(c2, a2));
         let (t_plus, t_minus) = (dot(a1, sub(e_plus, c1)) / ma, dot(a1, sub(e_minus, c1)) / ma);
-        if t_plus <= t_minus { ([e_plus, e_minus], [t_plus, t_minus]) } else { ([e_minus, e_plus], [t_minus, t_plus]) }
+        if t_plus <= t_minus {
+            ([e_plus, e_minus], [t_plus, t_minus])
+        } else {
+            ([e_minus, e_plus], [t_minus, t_plus])
+        }
     };
     let on1 = |p: V3| add_scaled(c1, a1, (dot(a1, sub(p, c1)) / ma).clamp(-1.0, 1.0));
     let on2 = |p: V3| add_scaled(c2, a2, (dot(a2, sub(p, c2)) / mc).clamp(-1.0, 1.0));
-    let low = if along[0] > -1.0 { (on1(ends2[0]), ends2[0]) } else { let p = sub(c1, a1); (p, on2(p)) };
-    let high = if along[1] < 1.0 { (on1(ends2[1]), ends2[1]) } else { let p = add(c1, a1); (p, on2(p)) };
+    let low = if along[0] > -1.0 {
+        (on1(ends2[0]), ends2[0])
+    } else {
+        let p = sub(c1, a1);
+        (p, on2(p))
+    };
+    let high = if along[1] < 1.0 {
+        (on1(ends2[1]), ends2[1])
+    } else {
+        let p = add(c1, a1);
+        (p, on2(p))
+    };
     [touch(low.0, low.1), touch(high.0, high.1)]
 }

@@ -35,7 +35,18 @@ impl Rows {
         self.cols.clear();
         self.col_start.clear();
         self.col_start.push(0);
-        for v in [&mut self.jac, &mut self.pos, &mut self.margin, &mut self.frictionloss, &mut self.imp, &mut self.r, &mut self.d, &mut self.aref, &mut self.vel, &mut self.force] {
+        for v in [
+            &mut self.jac,
+            &mut self.pos,
+            &mut self.margin,
+            &mut self.frictionloss,
+            &mut self.imp,
+            &mut self.r,
+            &mut self.d,
+            &mut self.aref,
+            &mut self.vel,
+            &mut self.force,
+        ] {
             v.clear();
         }
         self.kind.clear();
@@ -64,7 +75,11 @@ pub(crate) fn make_rows(m: &NativeModel, d: &mut NativeData) {
     d.rows.clear();
     for i in 0..nv {
         if m.dof_frictionloss[i] > 0.0 {
-            let r = d.rows.push(nv, Row { kind: RowKind::FrictionLoss, id: i, pos: 0.0, margin: 0.0, frictionloss: m.dof_frictionloss[i] }, &[i]);
+            let r = d.rows.push(
+                nv,
+                Row { kind: RowKind::FrictionLoss, id: i, pos: 0.0, margin: 0.0, frictionloss: m.dof_frictionloss[i] },
+                &[i],
+            );
             d.rows.jac[r * nv + i] = 1.0;
         }
     }
@@ -76,7 +91,11 @@ pub(crate) fn make_rows(m: &NativeModel, d: &mut NativeData) {
         let [lo, hi] = m.jnt_range[j];
         for (dist, sign) in [(q - lo, 1.0), (hi - q, -1.0)] {
             if dist < m.jnt_margin[j] {
-                let r = d.rows.push(nv, Row { kind: RowKind::Limit, id: j, pos: dist, margin: m.jnt_margin[j], frictionloss: 0.0 }, &[m.jnt_dofadr[j]]);
+                let r = d.rows.push(
+                    nv,
+                    Row { kind: RowKind::Limit, id: j, pos: dist, margin: m.jnt_margin[j], frictionloss: 0.0 },
+                    &[m.jnt_dofadr[j]],
+                );
                 d.rows.jac[r * nv + m.jnt_dofadr[j]] = sign;
             }
         }
@@ -124,17 +143,27 @@ pub(crate) fn make_rows(m: &NativeModel, d: &mut NativeData) {
             continue; // no dof moves the contact (MuJoCo skips such contacts too)
         }
         let rel = &d.jac_points[3 * nv..];
-        let along = |axis: usize, i: usize| con.frame[3 * axis] * rel[i] + con.frame[3 * axis + 1] * rel[nv + i] + con.frame[3 * axis + 2] * rel[2 * nv + i];
+        let along = |axis: usize, i: usize| {
+            con.frame[3 * axis] * rel[i] + con.frame[3 * axis + 1] * rel[nv + i] + con.frame[3 * axis + 2] * rel[2 * nv + i]
+        };
         d.contacts[k].efc_address = Some(d.rows.n);
         if pair.condim == 1 {
-            let r = d.rows.push(nv, Row { kind: RowKind::ContactFrictionless, id: k, pos: con.dist, margin: pair.margin, frictionloss: 0.0 }, &cols);
+            let r = d.rows.push(
+                nv,
+                Row { kind: RowKind::ContactFrictionless, id: k, pos: con.dist, margin: pair.margin, frictionloss: 0.0 },
+                &cols,
+            );
             for &i in &cols {
                 d.rows.jac[r * nv + i] = along(0, i);
             }
         } else {
             for (t, mu) in [(1, pair.friction[0]), (2, pair.friction[1])] {
                 for sign in [1.0, -1.0] {
-                    let r = d.rows.push(nv, Row { kind: RowKind::ContactPyramidal, id: k, pos: con.dist, margin: pair.margin, frictionloss: 0.0 }, &cols);
+                    let r = d.rows.push(
+                        nv,
+                        Row { kind: RowKind::ContactPyramidal, id: k, pos: con.dist, margin: pair.margin, frictionloss: 0.0 },
+                        &cols,
+                    );
                     for &i in &cols {
                         d.rows.jac[r * nv + i] = along(0, i) + sign * mu * along(t, i);
                     }
@@ -162,7 +191,15 @@ pub(crate) fn impedance(solimp: &[f64; 5], pos: f64, margin: f64) -> f64 {
     if x >= 1.0 || x <= 0.0 {
         return if x >= 1.0 { dw } else { d0 };
     }
-    let pow = |a: f64, b: f64| if b == 1.0 { a } else if b == 2.0 { a * a } else { a.powf(b) };
+    let pow = |a: f64, b: f64| {
+        if b == 1.0 {
+            a
+        } else if b == 2.0 {
+            a * a
+        } else {
+            a.powf(b)
+        }
+    };
     let y = if power == 1.0 {
         x
     } else if x <= mid {

@@ -1,7 +1,7 @@
 //! The native backend's mutable state: MuJoCo's `mjData` fields for these models, every buffer
 //! sized once from the model so that a step never allocates.
 
-use super::math::{Quat, M3, V3, V6, IDENTITY};
+use super::math::{Quat, IDENTITY, M3, V3, V6};
 use super::model::NativeModel;
 
 /// One contact between two geoms (MuJoCo's `mjContact`).

@@ -93,7 +93,8 @@ pub(crate) fn com_pos(m: &NativeModel, d: &mut NativeData) {
         inertia[3] -= mass * off[0] * off[1];
         inertia[4] -= mass * off[0] * off[2];
         inertia[5] -= mass * off[1] * off[2];
-        d.cinert[b] = [inertia[0], inertia[1], inertia[2], inertia[3], inertia[4], inertia[5], mass * off[0], mass * off[1], mass * off[2], mass];
+        d.cinert[b] =
+            [inertia[0], inertia[1], inertia[2], inertia[3], inertia[4], inertia[5], mass * off[0], mass * off[1], mass * off[2], mass];
     }
 
     for j in 0..m.jnt_type.len() {

@@ -67,21 +67,13 @@ pub(crate) fn normalize(a: V3) -> (V3, f64) {
 /// `R·v`.
 #[inline]
 pub(crate) fn mat_vec(r: &M3, v: V3) -> V3 {
-    [
-        r[0] * v[0] + r[1] * v[1] + r[2] * v[2],
-        r[3] * v[0] + r[4] * v[1] + r[5] * v[2],
-        r[6] * v[0] + r[7] * v[1] + r[8] * v[2],
-    ]
+    [r[0] * v[0] + r[1] * v[1] + r[2] * v[2], r[3] * v[0] + r[4] * v[1] + r[5] * v[2], r[6] * v[0] + r[7] * v[1] + r[8] * v[2]]
 }
 
 /// `Rᵀ·v`.
 #[inline]
 pub(crate) fn mat_t_vec(r: &M3, v: V3) -> V3 {
-    [
-        r[0] * v[0] + r[3] * v[1] + r[6] * v[2],
-        r[1] * v[0] + r[4] * v[1] + r[7] * v[2],
-        r[2] * v[0] + r[5] * v[1] + r[8] * v[2],
-    ]
+    [r[0] * v[0] + r[3] * v[1] + r[6] * v[2], r[1] * v[0] + r[4] * v[1] + r[7] * v[2], r[2] * v[0] + r[5] * v[1] + r[8] * v[2]]
 }
 
 /// Column `k` of `R` (the rotated `k`-th axis).
@@ -242,7 +234,18 @@ mod tests {
         // A point mass m at r from c: kinetic energy ½ vᵀ (I v) equals ½ m |v_c + ω × r|².
         let (m, r) = (2.0, [0.1, -0.3, 0.2]);
         let d = dot(r, r);
-        let i = [m * (d - r[0] * r[0]), m * (d - r[1] * r[1]), m * (d - r[2] * r[2]), -m * r[0] * r[1], -m * r[0] * r[2], -m * r[1] * r[2], m * r[0], m * r[1], m * r[2], m];
+        let i = [
+            m * (d - r[0] * r[0]),
+            m * (d - r[1] * r[1]),
+            m * (d - r[2] * r[2]),
+            -m * r[0] * r[1],
+            -m * r[0] * r[2],
+            -m * r[1] * r[2],
+            m * r[0],
+            m * r[1],
+            m * r[2],
+            m,
+        ];
         let v = [0.4, 0.1, -0.7, 1.0, -2.0, 0.5];
         let energy = 0.5 * dot6(&v, &inertia_mul(&i, &v));
         let point = add([v[3], v[4], v[5]], cross([v[0], v[1], v[2]], r));

@@ -6,7 +6,7 @@
 //! `invweight0` constants (`invweight.rs`). A feature of a model the backend does not implement is
 //! an error that names it, never a silent approximation.
 
-use super::math::{V3, Quat, MIN_VAL};
+use super::math::{Quat, MIN_VAL, V3};
 use crate::error::{Error, Result};
 use crate::model::{Cone, GeomType, Integrator, JointType, Model};
 
@@ -158,11 +158,18 @@ impl NativeModel {
             if body == "world" {
                 return Ok(0);
             }
-            c.body.iter().position(|b| b.name == body).map(|i| i + 1).ok_or_else(|| Error::Model { what: name.into(), reason: format!("unknown body `{body}`") })
+            c.body
+                .iter()
+                .position(|b| b.name == body)
+                .map(|i| i + 1)
+                .ok_or_else(|| Error::Model { what: name.into(), reason: format!("unknown body `{body}`") })
         };
         for (i, b) in c.body.iter().enumerate() {
             if b.index != i + 1 {
-                return Err(Error::Model { what: name.into(), reason: format!("body `{}` has MuJoCo index {}, expected {}", b.name, b.index, i + 1) });
+                return Err(Error::Model {
+                    what: name.into(),
+                    reason: format!("body `{}` has MuJoCo index {}, expected {}", b.name, b.index, i + 1),
+                });
             }
         }
         let mut body_parent = vec![0; nbody];
@@ -175,7 +182,8 @@ impl NativeModel {
             if body_parent[k] >= k {
                 return Err(Error::Model { what: name.into(), reason: format!("body `{}` comes before its parent", b.name) });
             }
-            (body_pos[k], body_quat[k], body_ipos[k], body_iquat[k], body_inertia[k], body_mass[k]) = (b.pos, b.quat, b.ipos, b.iquat, b.inertia, b.mass);
+            (body_pos[k], body_quat[k], body_ipos[k], body_iquat[k], body_inertia[k], body_mass[k]) =
+                (b.pos, b.quat, b.ipos, b.iquat, b.inertia, b.mass);
         }
         let mut body_subtree_mass = body_mass.clone();
         for b in (1..nbody).rev() {
@@ -194,7 +202,8 @@ impl NativeModel {
         let (mut jnt_type, mut jnt_body, mut jnt_qposadr, mut jnt_dofadr) = (vec![], vec![], vec![], vec![]);
         let (mut jnt_pos, mut jnt_axis, mut jnt_limited, mut jnt_range, mut jnt_margin) = (vec![], vec![], vec![], vec![], vec![]);
         let (mut jnt_solref, mut jnt_solimp, mut jnt_stiffness) = (vec![], vec![], vec![]);
-        let (mut dof_body, mut dof_armature, mut dof_damping, mut dof_frictionloss, mut dof_solref, mut dof_solimp) = (vec![], vec![], vec![], vec![], vec![], vec![]);
+        let (mut dof_body, mut dof_armature, mut dof_damping, mut dof_frictionloss, mut dof_solref, mut dof_solimp) =
+            (vec![], vec![], vec![], vec![], vec![], vec![]);
         let (mut qpos0, mut qpos_spring) = (vec![], vec![]);
         let mut previous_body = 0;
         for (j, ji) in c.joint.iter().enumerate() {
@@ -203,7 +212,10 @@ impl NativeModel {
                 return Err(Error::Model { what: name.into(), reason: format!("joint `{}` moves the world", ji.name) });
             }
             if b < previous_body || (b != previous_body && body_jnt_count[b] > 0) {
-                return Err(Error::Model { what: name.into(), reason: format!("joint `{}`: a body's joints must be consecutive, in body order", ji.name) });
+                return Err(Error::Model {
+                    what: name.into(),
+                    reason: format!("joint `{}`: a body's joints must be consecutive, in body order", ji.name),
+                });
             }
             if body_jnt_count[b] == 0 {
                 body_jnt_start[b] = j;
@@ -213,7 +225,17 @@ impl NativeModel {
             body_jnt_count[b] += 1;
             body_dof_count[b] += ji.kind.nv();
             if ji.qpos_address != qpos0.len() || ji.dof_address != dof_body.len() {
-                return Err(Error::Model { what: name.into(), reason: format!("joint `{}` has qpos/dof address {}/{}, expected {}/{}", ji.name, ji.qpos_address, ji.dof_address, qpos0.len(), dof_body.len()) });
+                return Err(Error::Model {
+                    what: name.into(),
+                    reason: format!(
+                        "joint `{}` has qpos/dof address {}/{}, expected {}/{}",
+                        ji.name,
+                        ji.qpos_address,
+                        ji.dof_address,
+                        qpos0.len(),
+                        dof_body.len()
+                    ),
+                });
             }
             match ji.kind {
                 JointType::Ball => return Err(unsupported(name, format!("ball joints (`{}`)", ji.name))),
@@ -224,7 +246,10 @@ impl NativeModel {
                 _ => {}
             }
             if ji.qpos0.len() != ji.kind.nq() || ji.springref.len() != ji.kind.nq() {
-                return Err(Error::Model { what: name.into(), reason: format!("joint `{}`: qpos0/springref need {} entries", ji.name, ji.kind.nq()) });
+                return Err(Error::Model {
+                    what: name.into(),
+                    reason: format!("joint `{}`: qpos0/springref need {} entries", ji.name, ji.kind.nq()),
+                });
             }
             jnt_type.push(ji.kind);
             jnt_body.push(b);
@@ -252,7 +277,10 @@ impl NativeModel {
         let nv = dof_body.len();
         let nq = qpos0.len();
         if nq != o.nq || nv != o.nv {
-            return Err(Error::Model { what: name.into(), reason: format!("the joints give nq/nv {nq}/{nv}, the model says {}/{}", o.nq, o.nv) });
+            return Err(Error::Model {
+                what: name.into(),
+                reason: format!("the joints give nq/nv {nq}/{nv}, the model says {}/{}", o.nq, o.nv),
+            });
         }
         // The dof tree: each dof hangs from the previous dof of its body, or from the last dof of
         // the nearest ancestor with dofs.
@@ -282,7 +310,8 @@ impl NativeModel {
         }
 
         // Geoms.
-        let (mut geom_type, mut geom_body, mut geom_size, mut geom_pos, mut geom_quat, mut geom_rbound) = (vec![], vec![], vec![], vec![], vec![], vec![]);
+        let (mut geom_type, mut geom_body, mut geom_size, mut geom_pos, mut geom_quat, mut geom_rbound) =
+            (vec![], vec![], vec![], vec![], vec![], vec![]);
         for g in &c.geom {
             let b = index_of(&g.body)?;
             match g.kind {
@@ -291,7 +320,10 @@ impl NativeModel {
                 _ => {}
             }
             if ![1, 3, 4, 6].contains(&g.condim) {
-                return Err(Error::Model { what: name.into(), reason: format!("geom `{}` has condim {}, expected 1, 3, 4 or 6", g.name, g.condim) });
+                return Err(Error::Model {
+                    what: name.into(),
+                    reason: format!("geom `{}` has condim {}, expected 1, 3, 4 or 6", g.name, g.condim),
+                });
             }
             geom_type.push(g.kind);
             geom_body.push(b);
@@ -305,8 +337,11 @@ impl NativeModel {
                 GeomType::Box => (g.size[0] * g.size[0] + g.size[1] * g.size[1] + g.size[2] * g.size[2]).sqrt(),
             });
         }
-        let bitmask = |a: usize, b: usize| (c.geom[a].contype & c.geom[b].conaffinity) != 0 || (c.geom[b].contype & c.geom[a].conaffinity) != 0;
-        let geom_touches_plane = (0..c.geom.len()).map(|g| geom_type[g] != GeomType::Plane && (0..c.geom.len()).any(|p| geom_type[p] == GeomType::Plane && bitmask(g, p))).collect();
+        let bitmask =
+            |a: usize, b: usize| (c.geom[a].contype & c.geom[b].conaffinity) != 0 || (c.geom[b].contype & c.geom[a].conaffinity) != 0;
+        let geom_touches_plane = (0..c.geom.len())
+            .map(|g| geom_type[g] != GeomType::Plane && (0..c.geom.len()).any(|p| geom_type[p] == GeomType::Plane && bitmask(g, p)))
+            .collect();
 
         // Static pair list: MuJoCo's body filters (same weld body; both weld bodies without dofs;
         // a weld body and its parent's, the world excepted), then the contype/conaffinity mask.
@@ -334,14 +369,22 @@ impl NativeModel {
                     (GeomType::Sphere, GeomType::Sphere) => Collider::SphereSphere,
                     (GeomType::Sphere, GeomType::Capsule) => Collider::SphereCapsule,
                     (GeomType::Capsule, GeomType::Capsule) => Collider::CapsuleCapsule,
-                    (ta, tb) => return Err(unsupported(name, format!("collisions between {ta:?} `{}` and {tb:?} `{}`", c.geom[a].name, c.geom[b].name))),
+                    (ta, tb) => {
+                        return Err(unsupported(
+                            name,
+                            format!("collisions between {ta:?} `{}` and {tb:?} `{}`", c.geom[a].name, c.geom[b].name),
+                        ))
+                    }
                 };
                 pairs.push(Self::mix(model, a, b, collider)?);
             }
         }
         for p in &pairs {
             if p.condim != 1 && p.condim != 3 {
-                return Err(unsupported(name, format!("condim {} (geoms `{}` and `{}`): only 1 and 3", p.condim, c.geom[p.geom1].name, c.geom[p.geom2].name)));
+                return Err(unsupported(
+                    name,
+                    format!("condim {} (geoms `{}` and `{}`): only 1 and 3", p.condim, c.geom[p.geom1].name, c.geom[p.geom2].name),
+                ));
             }
         }
 
@@ -349,7 +392,10 @@ impl NativeModel {
         let site_pos = c.site.iter().map(|s| s.pos).collect();
         let mut actuator_dof = Vec::new();
         for a in &c.actuator {
-            let j = c.joint.iter().position(|j| j.name == a.joint).ok_or_else(|| Error::Model { what: name.into(), reason: format!("actuator `{}` drives unknown joint `{}`", a.name, a.joint) })?;
+            let j = c.joint.iter().position(|j| j.name == a.joint).ok_or_else(|| Error::Model {
+                what: name.into(),
+                reason: format!("actuator `{}` drives unknown joint `{}`", a.name, a.joint),
+            })?;
             if jnt_type[j] != JointType::Slide && jnt_type[j] != JointType::Hinge {
                 return Err(unsupported(name, format!("actuator `{}` on a {:?} joint", a.name, jnt_type[j])));
             }
@@ -358,7 +404,8 @@ impl NativeModel {
 
         let limit_rows: usize = jnt_limited.iter().filter(|l| **l).count() * 2;
         let friction_rows = dof_frictionloss.iter().filter(|f| **f > 0.0).count();
-        let contact_rows: usize = pairs.iter().map(|p| if p.condim == 1 { 1 } else { 2 * (p.condim - 1) } * Self::max_contacts(p.collider)).sum();
+        let contact_rows: usize =
+            pairs.iter().map(|p| if p.condim == 1 { 1 } else { 2 * (p.condim - 1) } * Self::max_contacts(p.collider)).sum();
         let mut model = Self {
             name: name.to_string(),
             nq,
@@ -473,7 +520,10 @@ impl NativeModel {
             return Err(unsupported(name, format!("equality constraints ({})", o.equalities)));
         }
         if !(o.timestep > 0.0 && o.timestep.is_finite()) || o.impratio < MIN_VAL {
-            return Err(Error::Model { what: name.into(), reason: format!("timestep {} and impratio {} must be positive", o.timestep, o.impratio) });
+            return Err(Error::Model {
+                what: name.into(),
+                reason: format!("timestep {} and impratio {} must be positive", o.timestep, o.impratio),
+            });
         }
         Ok(())
     }
@@ -496,7 +546,11 @@ impl NativeModel {
                 (false, true) => 0.0,
                 (true, false) => 1.0,
             };
-            let solref = if ra[0] > 0.0 && rb[0] > 0.0 { [mix * ra[0] + (1.0 - mix) * rb[0], mix * ra[1] + (1.0 - mix) * rb[1]] } else { [ra[0].min(rb[0]), ra[1].min(rb[1])] };
+            let solref = if ra[0] > 0.0 && rb[0] > 0.0 {
+                [mix * ra[0] + (1.0 - mix) * rb[0], mix * ra[1] + (1.0 - mix) * rb[1]]
+            } else {
+                [ra[0].min(rb[0]), ra[1].min(rb[1])]
+            };
             let solimp = std::array::from_fn(|k| mix * ia[k] + (1.0 - mix) * ib[k]);
             let fri = std::array::from_fn(|k| ga.friction[k].max(gb.friction[k]));
             (ga.condim.max(gb.condim) as usize, solref, solimp, fri)

@@ -38,7 +38,8 @@ impl RapierWorld {
         }
         let axis = *self.bodies_set()[j.child].rotation() * j.axis;
         let g = self.model().companion.model.gravity;
-        let gravity = (axis.x as f64 * g[0] + axis.y as f64 * g[1] + axis.z as f64 * g[2]) * self.bodies.iter().map(|b| b.mass).sum::<f64>();
+        let gravity =
+            (axis.x as f64 * g[0] + axis.y as f64 * g[1] + axis.z as f64 * g[2]) * self.bodies.iter().map(|b| b.mass).sum::<f64>();
         // Rapier's dof damping is implicit: it acts with the end-of-step velocity.
         let (_, damping) = self.slide_passive();
         let damping = -damping * self.slide_velocity();

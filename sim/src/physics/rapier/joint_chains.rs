@@ -49,7 +49,9 @@ pub(crate) fn root_chains<'a>(urdf: &'a urdf_rs::Robot, companion: &Companion) -
     // child joint (the world, a root, is none).
     let has_parent = |name: &str| urdf.joints.iter().any(|j| j.child.link == name);
     let is_inner = |name: &str| {
-        has_parent(name) && links.get(name).is_some_and(|l| l.inertial.mass.value == 0.0 && l.collision.is_empty()) && children.get(name).is_some_and(|c| c.len() == 1)
+        has_parent(name)
+            && links.get(name).is_some_and(|l| l.inertial.mass.value == 0.0 && l.collision.is_empty())
+            && children.get(name).is_some_and(|c| c.len() == 1)
     };
     let actuated: Vec<&str> = companion.actuator.iter().map(|a| a.joint.as_str()).collect();
     let plain = |j: &urdf_rs::Joint| {

@@ -60,7 +60,9 @@ impl RapierWorld {
                 moment[p][k] += moment[i][k];
             }
         }
-        (0..n).map(|i| if mass[i] > 0.0 { [moment[i][0] / mass[i], moment[i][1] / mass[i], moment[i][2] / mass[i]] } else { xi[i] }).collect()
+        (0..n)
+            .map(|i| if mass[i] > 0.0 { [moment[i][0] / mass[i], moment[i][1] / mass[i], moment[i][2] / mass[i]] } else { xi[i] })
+            .collect()
     }
 
     /// Parent index of each body (MuJoCo indexing; the world is its own parent).
@@ -100,7 +102,8 @@ impl RapierWorld {
             let m = b.mass;
             let d = glamx::DVec3::new(xi[i + 1][0] - c[i + 1][0], xi[i + 1][1] - c[i + 1][1], xi[i + 1][2] - c[i + 1][2]);
             // Parallel axis: I_c = I_com + m (|d|² 1 − d dᵀ).
-            let shift = glamx::DMat3::from_diagonal(glamx::DVec3::splat(d.length_squared())) - glamx::DMat3::from_cols(d * d.x, d * d.y, d * d.z);
+            let shift =
+                glamx::DMat3::from_diagonal(glamx::DVec3::splat(d.length_squared())) - glamx::DMat3::from_cols(d * d.x, d * d.y, d * d.z);
             inertia += shift * m;
             let col = |k: usize| inertia.col(k);
             out[i + 1] = [col(0).x, col(1).y, col(2).z, col(1).x, col(2).x, col(2).y, m * d.x, m * d.y, m * d.z, m];

@@ -1,9 +1,9 @@
 //! The simulated world: a model built as one Rapier multibody, with MuJoCo's state layout,
 //! actuation and contact filtering.
 
-use crate::error::{Error, Result};
 use super::joint_chains::{root_chains, JointChain};
 use super::limits::{limit_softness, JointLimit};
+use crate::error::{Error, Result};
 use crate::model::{GeomInfo, GeomType, JointType, Model};
 use rapier3d::prelude::*;
 use std::collections::{HashMap, HashSet};
@@ -30,7 +30,13 @@ pub struct RapierSettings {
 
 impl Default for RapierSettings {
     fn default() -> Self {
-        Self { substeps: 1, solver_iterations: 1, contact_frequency: None, ground_contact_frequency: None, limit_frequency_scale: Some(3.0) }
+        Self {
+            substeps: 1,
+            solver_iterations: 1,
+            contact_frequency: None,
+            ground_contact_frequency: None,
+            limit_frequency_scale: Some(3.0),
+        }
     }
 }
 
@@ -102,7 +108,12 @@ impl ChainRoot {
         for j in &axes {
             free[j.coord] = true;
         }
-        Some(Self { first_dof: first.rapier_dof - first.coord, link: first.link, free, hinge: axes.iter().map(|j| j.coord).find(|c| *c >= 3) })
+        Some(Self {
+            first_dof: first.rapier_dof - first.coord,
+            link: first.link,
+            free,
+            hinge: axes.iter().map(|j| j.coord).find(|c| *c >= 3),
+        })
     }
 }
 
@@ -333,7 +344,13 @@ fn insert_bodies(pw: &mut PhysicsWorld, model: &Model, chains: &[JointChain]) ->
 /// Stage 3: the URDF joints as multibody joints, parents before children (URDF order is not
 /// guaranteed to be), with soft limits. Floating joints and root chains insert nothing: their
 /// child becomes the multibody's free root.
-fn insert_joints(pw: &mut PhysicsWorld, model: &Model, settings: &RapierSettings, chains: &[JointChain], handle: &HashMap<String, RigidBodyHandle>) -> Result<()> {
+fn insert_joints(
+    pw: &mut PhysicsWorld,
+    model: &Model,
+    settings: &RapierSettings,
+    chains: &[JointChain],
+    handle: &HashMap<String, RigidBodyHandle>,
+) -> Result<()> {
     let c = &model.companion;
     let parent_joint: HashSet<&str> = model.urdf.joints.iter().map(|j| j.child.link.as_str()).collect();
     let mut inserted: HashSet<&str> = HashSet::new();
@@ -341,28 +358,37 @@ fn insert_joints(pw: &mut PhysicsWorld, model: &Model, settings: &RapierSettings
     while !remaining.is_empty() {
         let before = remaining.len();
         remaining.retain(|j| {
-            let parent_ready = j.parent.link == "world" || inserted.contains(j.parent.link.as_str()) || !parent_joint.contains(j.parent.link.as_str());
+            let parent_ready =
+                j.parent.link == "world" || inserted.contains(j.parent.link.as_str()) || !parent_joint.contains(j.parent.link.as_str());
             if !parent_ready {
                 return true;
             }
             inserted.insert(j.child.link.as_str());
-            if matches!(j.joint_type, urdf_rs::JointType::Floating) || chains.iter().any(|ch| ch.joints.iter().any(|cj| cj.name == j.name)) {
+            if matches!(j.joint_type, urdf_rs::JointType::Floating) || chains.iter().any(|ch| ch.joints.iter().any(|cj| cj.name == j.name))
+            {
                 return false;
             }
             let axis = Vector::new(j.axis.xyz[0] as f32, j.axis.xyz[1] as f32, j.axis.xyz[2] as f32).normalize_or_zero();
             let origin = urdf_pose(&j.origin);
             let (mask, lim_axis) = match j.joint_type {
-                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => (JointAxesMask::LOCKED_REVOLUTE_AXES, Some(JointAxis::AngX)),
+                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+                    (JointAxesMask::LOCKED_REVOLUTE_AXES, Some(JointAxis::AngX))
+                }
                 urdf_rs::JointType::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, Some(JointAxis::LinX)),
                 _ => (JointAxesMask::LOCKED_FIXED_AXES, None),
             };
             let basis = if axis == Vector::ZERO { Rotation::IDENTITY } else { GenericJoint::complete_ang_frame(axis) };
-            let mut b = GenericJointBuilder::new(mask).local_frame1(origin * Pose::from_rotation(basis)).local_frame2(Pose::from_rotation(basis)).contacts_enabled(false);
+            let mut b = GenericJointBuilder::new(mask)
+                .local_frame1(origin * Pose::from_rotation(basis))
+                .local_frame2(Pose::from_rotation(basis))
+                .contacts_enabled(false);
             if let (Some(ax), urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic) = (lim_axis, &j.joint_type) {
                 if j.limit.lower > -1e29 || j.limit.upper < 1e29 {
                     b = b.limits(ax, [j.limit.lower as f32, j.limit.upper as f32]);
                     let solref = c.joint.iter().find(|ji| ji.name == j.name).map(|ji| ji.solref_limit.as_slice());
-                    if let Some(softness) = settings.limit_frequency_scale.zip(solref).and_then(|(scale, solref)| limit_softness(solref, scale)) {
+                    if let Some(softness) =
+                        settings.limit_frequency_scale.zip(solref).and_then(|(scale, solref)| limit_softness(solref, scale))
+                    {
                         b = b.softness(softness);
                     }
                 }
@@ -378,7 +404,12 @@ fn insert_joints(pw: &mut PhysicsWorld, model: &Model, settings: &RapierSettings
 }
 
 /// Stage 4: where each MuJoCo joint lives in the multibody (its link, dof and coordinate).
-fn joint_layout(pw: &mut PhysicsWorld, model: &Model, chains: &[JointChain], handle: &HashMap<String, RigidBodyHandle>) -> Result<(MultibodyIndex, Vec<JointMap>)> {
+fn joint_layout(
+    pw: &mut PhysicsWorld,
+    model: &Model,
+    chains: &[JointChain],
+    handle: &HashMap<String, RigidBodyHandle>,
+) -> Result<(MultibodyIndex, Vec<JointMap>)> {
     let c = &model.companion;
     let bad = |reason: String| Error::Model { what: c.model.name.clone(), reason };
     let link_id = |pw: &PhysicsWorld, name: &str| pw.multibody_joints.rigid_body_link(handle[name]).map(|l| (l.multibody, l.id));
@@ -425,7 +456,20 @@ fn joint_layout(pw: &mut PhysicsWorld, model: &Model, chains: &[JointChain], han
         let rapier_dof = mb.link(link).expect("link exists").assembly_id() + offset;
         let parent_link = chain.map_or_else(|| parent_of_link.get(child_link).copied(), |ch| Some(ch.joints[0].parent.link.as_str()));
         let parent = parent_link.map(|p| handle[p]).unwrap_or(handle[child_link]);
-        joints.push(JointMap { kind, qpos_address: j.qpos_address, dof_address: j.dof_address, rapier_dof, coord, sign, origin, link, child: handle[child_link], parent, axis: v3(j.axis), qpos0: j.qpos0[0] });
+        joints.push(JointMap {
+            kind,
+            qpos_address: j.qpos_address,
+            dof_address: j.dof_address,
+            rapier_dof,
+            coord,
+            sign,
+            origin,
+            link,
+            child: handle[child_link],
+            parent,
+            axis: v3(j.axis),
+            qpos0: j.qpos0[0],
+        });
     }
     Ok((multibody, joints))
 }
@@ -589,7 +633,15 @@ impl RapierWorld {
             match j.kind {
                 JointKind::Free => {
                     let r = joint.joint_rot();
-                    q[j.qpos_address..j.qpos_address + 7].copy_from_slice(&[c[0] as f64, c[1] as f64, c[2] as f64, r.w as f64, r.x as f64, r.y as f64, r.z as f64]);
+                    q[j.qpos_address..j.qpos_address + 7].copy_from_slice(&[
+                        c[0] as f64,
+                        c[1] as f64,
+                        c[2] as f64,
+                        r.w as f64,
+                        r.x as f64,
+                        r.y as f64,
+                        r.z as f64,
+                    ]);
                 }
                 JointKind::Slide | JointKind::Hinge => q[j.qpos_address] = (j.sign * c[j.coord]) as f64 + j.qpos0,
                 JointKind::RootAxis if j.coord < 3 => q[j.qpos_address] = (j.sign * (c[j.coord] - j.origin)) as f64 + j.qpos0,
@@ -614,7 +666,14 @@ impl RapierWorld {
                     let w_world = Vector::new(gv[d + 3], gv[d + 4], gv[d + 5]);
                     let lin = Vector::new(gv[d], gv[d + 1], gv[d + 2]) - w_world.cross(self.root_com_offset(j.child));
                     let w = rot.inverse() * w_world;
-                    v[j.dof_address..j.dof_address + 6].copy_from_slice(&[lin.x as f64, lin.y as f64, lin.z as f64, w.x as f64, w.y as f64, w.z as f64]);
+                    v[j.dof_address..j.dof_address + 6].copy_from_slice(&[
+                        lin.x as f64,
+                        lin.y as f64,
+                        lin.z as f64,
+                        w.x as f64,
+                        w.y as f64,
+                        w.z as f64,
+                    ]);
                 }
                 JointKind::RootAxis if j.coord < 3 => {
                     // The root's dofs are its centre of mass's velocity; the slides move its origin.
@@ -688,7 +747,8 @@ impl RapierWorld {
         mb.apply_displacements(&disp);
         mb.forward_kinematics(&self.pw.bodies, false);
         mb.update_rigid_bodies(&mut self.pw.bodies, true);
-        let com_offset = joints.iter().find(|j| matches!(j.kind, JointKind::Free | JointKind::RootAxis)).map(|j| self.root_com_offset(j.child));
+        let com_offset =
+            joints.iter().find(|j| matches!(j.kind, JointKind::Free | JointKind::RootAxis)).map(|j| self.root_com_offset(j.child));
         let mb = self.pw.multibody_joints.get_multibody_mut(self.multibody).expect("multibody exists");
         let rot_of_root = joints.iter().find(|j| j.kind == JointKind::Free).map(|j| mb.link(j.link).expect("link").joint.joint_rot());
         let mut gv = mb.generalized_velocity_mut();
@@ -715,7 +775,11 @@ impl RapierWorld {
             let (mut lin, mut w) = (Vector::ZERO, Vector::ZERO);
             for j in joints.iter().filter(|j| j.kind == JointKind::RootAxis) {
                 let rate = j.sign * qvel[j.dof_address] as f32;
-                if j.coord < 3 { lin[j.coord] = rate } else { w[j.coord - 3] = rate }
+                if j.coord < 3 {
+                    lin[j.coord] = rate
+                } else {
+                    w[j.coord - 3] = rate
+                }
             }
             let lin = lin + w.cross(com_offset.expect("a root"));
             for k in 0..3 {
@@ -839,7 +903,10 @@ fn check(what: &str, v: &[f64], n: usize) -> Result<()> {
     }
     // The Rapier backend holds the state in f32.
     if let Some(i) = v.iter().position(|x| x.abs() > f32::MAX as f64) {
-        return Err(Error::BadInput { what: what.into(), reason: format!("entry {i} is {:e}, beyond the Rapier backend's f32 range (magnitude at most {:e})", v[i], f32::MAX) });
+        return Err(Error::BadInput {
+            what: what.into(),
+            reason: format!("entry {i} is {:e}, beyond the Rapier backend's f32 range (magnitude at most {:e})", v[i], f32::MAX),
+        });
     }
     Ok(())
 }
