@@ -211,7 +211,8 @@ mod tests {
         let grads: Vec<f32> = (0..n).map(|i| ((i * 7919 % 1000) as f32 - 500.0) * 1e-3).collect();
         let start: Vec<f32> = (0..n).map(|i| ((i * 104_729 % 997) as f32 - 498.0) * 1e-2).collect();
         let step = MomentStep { scale: 0.7, beta1: 0.9, beta2: 0.999, eps: 1e-8, step_size: 1e-3 / 0.1, bc2_sqrt: 0.001f64.sqrt() };
-        let run = |variant: &dyn Fn(&mut [f32], &mut [f32], &mut [f32])| {
+        type Update<'a> = &'a dyn Fn(&mut [f32], &mut [f32], &mut [f32]);
+        let run = |variant: Update| {
             let (mut p, mut m, mut v) = (start.clone(), vec![0.01f32; n], vec![0.02f32; n]);
             for _ in 0..3 {
                 variant(&mut p, &mut m, &mut v);

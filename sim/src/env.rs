@@ -62,11 +62,6 @@ impl<E: Env> TimeLimit<E> {
     pub fn inner(&self) -> &E {
         &self.env
     }
-
-    /// The wrapped environment, mutable.
-    pub fn inner_mut(&mut self) -> &mut E {
-        &mut self.env
-    }
 }
 
 impl<E: Env> Env for TimeLimit<E> {

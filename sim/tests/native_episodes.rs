@@ -12,6 +12,7 @@
 //!   episode's length, and on HalfCheetah, which never terminates and whose 1000-step returns
 //!   MuJoCo itself cannot repeat within 25% after a 1e-15 change, at least as long as MuJoCo's
 //!   own per-step rewards stay within 1e-6 of themselves.
+//!
 //! Regenerate the data: `python scripts/mujoco_reference.py`.
 
 mod common;

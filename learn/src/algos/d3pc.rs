@@ -104,7 +104,7 @@ impl D3pc {
     }
 
     /// The critic step on eq. 32: `y = r + γ(1−d) min_j Q'_j(s', μ(s'; θ_d'))`.
-    pub fn critic_step(&mut self, batch: &Batch) -> Result<Vec<f64>> {
+    pub(crate) fn critic_step(&mut self, batch: &Batch) -> Result<Vec<f64>> {
         self.qd.greedy_actions(&batch.next_obs, true, &self.grid, self.par, &mut self.next_actions);
         self.q.resize(batch.size, 0.0);
         self.critics.target_min(&batch.next_obs, &self.next_actions, &mut self.q, self.par);

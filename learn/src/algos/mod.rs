@@ -1,4 +1,4 @@
-//! The [`Agent`] interface, the algorithm registry ([`Algorithm`], [`registry!`]: [`AlgoId`],
+//! The [`Agent`] interface, the algorithm registry ([`Algorithm`], `registry!`: [`AlgoId`],
 //! [`AlgoConfig`]) and the settings every algorithm shares.
 //!
 //! One file per algorithm, each following its pseudo-code in the paper's appendix as
@@ -109,7 +109,7 @@ pub fn load_agent_from(agent: &mut dyn Agent, path: &Path, bytes: &[u8]) -> Resu
 }
 
 /// What makes an algorithm an algorithm, implemented once by its configuration type in the
-/// algorithm's own file. [`registry!`] lists the algorithms; [`AlgoId`], [`AlgoConfig`] and
+/// algorithm's own file. `registry!` lists the algorithms; [`AlgoId`], [`AlgoConfig`] and
 /// everything that differs between algorithms are derived from the list and these implementations.
 pub trait Algorithm: Clone + std::fmt::Debug + PartialEq + Serialize + serde::de::DeserializeOwned + crate::settings::Described {
     /// The names of the metrics its updates report ([`Agent::update`]), in order: the metric

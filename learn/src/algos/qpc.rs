@@ -159,7 +159,7 @@ impl Qpc {
     }
 
     /// The critic step on eqs. 34–35: `y = r + γ(1−d)[β Q'_d + (1−β) Q'_p]`.
-    pub fn critic_step(&mut self, batch: &Batch) -> Result<Vec<f64>> {
+    pub(crate) fn critic_step(&mut self, batch: &Batch) -> Result<Vec<f64>> {
         let bsz = batch.size;
         self.qd.greedy_actions(&batch.next_obs, true, &self.grid, self.par, &mut self.next_actions);
         self.qd_next.resize(bsz, 0.0);

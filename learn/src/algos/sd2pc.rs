@@ -171,8 +171,7 @@ impl Sd2pc {
         let n = self.cfg.n_bins;
         actions.clear();
         let mut ent = Vec::new();
-        for (b, (p, lp)) in probs.chunks_exact(n * self.act_dim).zip(log_probs.chunks_exact(n * self.act_dim)).enumerate() {
-            let _ = b;
+        for (p, lp) in probs.chunks_exact(n * self.act_dim).zip(log_probs.chunks_exact(n * self.act_dim)) {
             let mut h = 0.0;
             for (pm, lpm) in p.chunks_exact(n).zip(lp.chunks_exact(n)) {
                 let k = sample_categorical(pm, rng);
@@ -187,7 +186,7 @@ impl Sd2pc {
     }
 
     /// The critic step: target of eq. 23 from `π'` at `s'`, then both critics.
-    pub fn critic_step(&mut self, batch: &Batch, rng: &mut SeededRng) -> Result<Vec<f64>> {
+    pub(crate) fn critic_step(&mut self, batch: &Batch, rng: &mut SeededRng) -> Result<Vec<f64>> {
         let n = self.cfg.n_bins;
         let mut b = std::mem::take(&mut self.buf);
         b.logits.clear();
@@ -248,7 +247,7 @@ impl Sd2pc {
 }
 
 /// Draws an index from the distribution `p` (inverse CDF; the last index absorbs rounding).
-pub fn sample_categorical(p: &[f32], rng: &mut impl Rng) -> usize {
+pub(crate) fn sample_categorical(p: &[f32], rng: &mut impl Rng) -> usize {
     let u: f64 = rng.random();
     let mut acc = 0.0f64;
     for (k, &pk) in p.iter().enumerate() {

@@ -120,7 +120,7 @@ impl Td3 {
     }
 
     /// The critic step: `y = r + γ(1−d) min_j Q'_j(s', clip(μ_p'(s') + clip(N(0, σ'²), −c, c), −1, 1))`.
-    pub fn critic_step(&mut self, batch: &Batch, rng: &mut SeededRng) -> Result<Vec<f64>> {
+    pub(crate) fn critic_step(&mut self, batch: &Batch, rng: &mut SeededRng) -> Result<Vec<f64>> {
         self.next_actions.clear();
         self.next_actions.extend_from_slice(self.actor.net.infer_target(&batch.next_obs, self.par));
         if self.cfg.target_noise > 0.0 {

@@ -397,6 +397,7 @@ fn relu_dot<T: Real, const FUSED: bool>(u: &[T], w: &[T]) -> T {
 /// # Panics
 /// If the shapes disagree.
 #[track_caller]
+#[allow(clippy::too_many_arguments)] // the fast path's arguments, so benchmarks and tests swap one for the other
 pub fn critic_on_coordinate_variants_plain<T: Real>(
     critic: &Mlp<T>,
     states: MatRef<'_, T>,

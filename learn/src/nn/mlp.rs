@@ -54,12 +54,6 @@ impl<T: Real> MlpCache<T> {
         self.acts.last().expect("no forward pass has been run on this cache")
     }
 
-    /// The input of layer `l` (`l = 0` is the network input), `in_l × B`.
-    pub fn layer_input(&self, l: usize) -> MatRef<'_, T> {
-        let a = &self.acts[l];
-        MatRef::from_column_major_slice(a, a.len() / self.batch.max(1), self.batch)
-    }
-
     fn prepare(&mut self, sizes: &[usize], batch: usize) {
         self.batch = batch;
         self.acts.resize_with(sizes.len(), Vec::new);

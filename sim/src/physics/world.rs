@@ -173,22 +173,6 @@ impl World {
         self.model.companion.model.frame_skip
     }
 
-    /// The native world, when that is the backend.
-    pub fn as_native(&self) -> Option<&NativeWorld> {
-        match &self.backend {
-            Backend::Native(w) => Some(w),
-            Backend::Rapier(_) => None,
-        }
-    }
-
-    /// The Rapier world, when that is the backend.
-    pub fn as_rapier(&self) -> Option<&RapierWorld> {
-        match &self.backend {
-            Backend::Rapier(r) => Some(&r.0),
-            Backend::Native(_) => None,
-        }
-    }
-
     /// Sets the whole state and clears what the solver carries between steps (warm start,
     /// contact caches), so the next step depends on `(qpos, qvel, ctrl)` alone. `qpos` is kept as
     /// given on the native backend (an unnormalised quaternion included, until the next step);

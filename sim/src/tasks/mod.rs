@@ -111,7 +111,7 @@ pub fn control_cost(weight: f64, action: &[f64]) -> f64 {
 /// The largest `|qpos|` or `|qvel|` entry of a sound state: MuJoCo's `mjMAXVAL`, beyond which
 /// MuJoCo warns of a bad state and resets. A step that leaves one beyond it (or a non-finite
 /// number anywhere in its answer) has diverged.
-pub const MAX_STATE_MAGNITUDE: f64 = 1e10;
+pub(crate) const MAX_STATE_MAGNITUDE: f64 = 1e10;
 
 /// Runs a [`Task`] on its model: the Gymnasium `MujocoEnv` of that task.
 pub struct TaskEnv<T: Task> {

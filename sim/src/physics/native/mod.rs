@@ -185,10 +185,6 @@ impl NativeWorld {
     pub fn site_xpos(&self) -> &[[f64; 3]] {
         &self.d.site_xpos
     }
-    /// Geom centres and orientations (row-major).
-    pub fn geom_frames(&self) -> (&[[f64; 3]], &[[f64; 9]]) {
-        (&self.d.geom_xpos, &self.d.geom_xmat)
-    }
     /// `body_invweight0` ([translation, rotation] per body, entry 0 the world).
     pub fn body_invweight0(&self) -> &[[f64; 2]] {
         &self.m.body_invweight0
@@ -196,10 +192,6 @@ impl NativeWorld {
     /// `dof_invweight0`.
     pub fn dof_invweight0(&self) -> &[f64] {
         &self.m.dof_invweight0
-    }
-    /// Newton iterations of the last solve.
-    pub fn solver_iterations(&self) -> usize {
-        self.d.solver.iterations
     }
 
     /// The contacts of the last forward pass.

@@ -60,7 +60,7 @@ impl RapierWorld {
     /// MuJoCo's `qfrc_constraint[0]` for a model whose root is a slide joint (the limit's force
     /// during the last physics substep); 0 before the first step after a reset or `set_state`,
     /// and for every other model.
-    pub fn root_slide_constraint_force(&self) -> f64 {
+    pub(crate) fn root_slide_constraint_force(&self) -> f64 {
         self.slide_limit_force
     }
 }

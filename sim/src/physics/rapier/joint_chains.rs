@@ -33,7 +33,7 @@ impl JointChain<'_> {
     }
 
     /// The links between the chain's joints, which the world leaves out.
-    pub fn inner_links(&self) -> impl Iterator<Item = &str> {
+    pub(crate) fn inner_links(&self) -> impl Iterator<Item = &str> {
         self.joints[..self.joints.len() - 1].iter().map(|j| j.child.link.as_str())
     }
 }

@@ -66,7 +66,7 @@ impl RapierWorld {
     }
 
     /// Parent index of each body (MuJoCo indexing; the world is its own parent).
-    pub fn parent_indices(&self) -> Vec<usize> {
+    pub(crate) fn parent_indices(&self) -> Vec<usize> {
         let c = &self.model().companion;
         let mut out = vec![0];
         for b in &c.body {

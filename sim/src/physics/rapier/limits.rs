@@ -41,7 +41,7 @@ impl JointLimit {
     /// The factor for an actuator force `force` on the joint at position `x`: `1 − d(r)` when the
     /// joint is engaged (within `margin` of an end, or past it, by `r`) and the force pushes
     /// towards that end; 1 otherwise.
-    pub fn actuator_factor(&self, x: f64, force: f64) -> f64 {
+    pub(crate) fn actuator_factor(&self, x: f64, force: f64) -> f64 {
         let below = self.range[0] + self.margin - x;
         let above = x - (self.range[1] - self.margin);
         let r = if below > 0.0 && force < 0.0 {
