@@ -3,7 +3,7 @@
 
 For every run given and evaluation seed k = seed … seed+N−1: Gymnasium's task is reset with seed
 k, and its reset state (qpos, qvel) starts two episodes of the run's deterministic policy
-(`checkpoints/policy.json`, evaluated by `eval_in_mujoco.make_policy` for both): one in Gymnasium's
+(`checkpoints/policy.json`, evaluated by `eval_in_mujoco.load_policy` for both): one in Gymnasium's
 MuJoCo task, one in `d2pc sim --physics <backend>` after setting that same state. Prints a Markdown
 table per run: both mean returns, the median and the smallest per-episode return ratio (ours /
 MuJoCo), the mean episode lengths, and what ended the MuJoCo episodes (for the planar tasks: the
@@ -22,7 +22,7 @@ import subprocess
 import gymnasium
 import numpy as np
 
-from eval_in_mujoco import load_safetensors, make_policy
+from eval_in_mujoco import episode, load_policy
 
 # Gymnasium v5's healthy torso heights (open ranges) of the planar tasks.
 HEALTHY_Z = {"Hopper-v5": (0.7, float("inf")), "Walker2d-v5": (0.8, 2.0)}
@@ -63,31 +63,14 @@ def episode_here(sim, act, qpos, qvel, low, high):
     return total, LIMIT
 
 
-def episode_in_mujoco(env, act, seed, low, high):
-    """(return, length, reset qpos, reset qvel, last qpos head) of one Gymnasium episode."""
-    obs, _ = env.reset(seed=seed)
-    qpos, qvel = env.unwrapped.data.qpos.copy(), env.unwrapped.data.qvel.copy()
-    total = 0.0
-    for step in range(LIMIT):
-        a = act(np.asarray(obs, dtype=np.float64))
-        obs, reward, terminated, truncated, _ = env.step(low + (a + 1.0) / 2.0 * (high - low))
-        total += reward
-        if terminated or truncated:
-            break
-    return total, step + 1, qpos, qvel, [float(q) for q in env.unwrapped.data.qpos[:3]]
-
-
 def compare(run, binary, physics, episodes, seed):
-    ck = os.path.join(run, "checkpoints")
-    with open(os.path.join(ck, "policy.json")) as f:
-        policy = json.load(f)
-    act = make_policy(policy, load_safetensors(os.path.join(ck, policy["weights"])))
+    policy, act = load_policy(run)
     low, high = np.array(policy["action_low"]), np.array(policy["action_high"])
     env = gymnasium.make(policy["gym_id"])
     sim = Simulator(binary, policy["gym_id"], physics)
     rows = []
     for k in range(seed, seed + episodes):
-        theirs, their_len, qpos, qvel, head = episode_in_mujoco(env, act, k, low, high)
+        theirs, their_len, _, (qpos, qvel), head = episode(env, act, policy, k)
         ours, our_len = episode_here(sim, act, qpos, qvel, low, high)
         rows.append((ours, our_len, theirs, their_len, head))
     sim.close()

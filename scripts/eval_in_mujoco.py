@@ -77,32 +77,46 @@ def make_policy(policy, tensors):
     raise ValueError(f"unknown policy kind {kind}")
 
 
-def evaluate(run, episodes=10, seed=0):
-    """The run's final deterministic policy over `episodes` MuJoCo episodes (seeds seed, seed+1, …):
-    returns, and per episode its length, mean `x_velocity` and the head of its last `qpos`."""
+def load_policy(run):
+    """The run's portable policy: (policy.json as a dict, the acting function obs -> a in [-1, 1]^M)."""
     ck = os.path.join(run, "checkpoints")
     with open(os.path.join(ck, "policy.json")) as f:
         policy = json.load(f)
-    act = make_policy(policy, load_safetensors(os.path.join(ck, policy["weights"])))
+    return policy, make_policy(policy, load_safetensors(os.path.join(ck, policy["weights"])))
+
+
+def episode(env, act, policy, seed):
+    """One Gymnasium episode of the deterministic policy from `reset(seed)`: its return, length,
+    the `x_velocity` of each step (when the task reports it), the reset state (qpos, qvel) and the
+    head of the last `qpos`."""
     low, high = np.array(policy["action_low"]), np.array(policy["action_high"])
+    obs, _ = env.reset(seed=seed)
+    start = (env.unwrapped.data.qpos.copy(), env.unwrapped.data.qvel.copy())
+    total, steps, done, vx = 0.0, 0, False, []
+    while not done:
+        a = act(np.asarray(obs, dtype=np.float64))
+        obs, reward, terminated, truncated, info = env.step(low + (a + 1.0) / 2.0 * (high - low))
+        total += reward
+        steps += 1
+        if "x_velocity" in info:
+            vx.append(info["x_velocity"])
+        done = terminated or truncated
+    return total, steps, vx, start, [round(float(q), 4) for q in env.unwrapped.data.qpos[:3]]
+
+
+def evaluate(run, episodes=10, seed=0):
+    """The run's final deterministic policy over `episodes` MuJoCo episodes (seeds seed, seed+1, …):
+    returns, and per episode its length, mean `x_velocity` and the head of its last `qpos`."""
+    policy, act = load_policy(run)
     env = gymnasium.make(policy["gym_id"])
     returns, lengths, speeds, last_qpos = [], [], [], []
     for k in range(episodes):
-        obs, _ = env.reset(seed=seed + k)
-        total, steps, done, vx = 0.0, 0, False, []
-        while not done:
-            a = act(np.asarray(obs, dtype=np.float64))
-            obs, reward, terminated, truncated, info = env.step(low + (a + 1.0) / 2.0 * (high - low))
-            total += reward
-            steps += 1
-            if "x_velocity" in info:
-                vx.append(info["x_velocity"])
-            done = terminated or truncated
+        total, steps, vx, _, head = episode(env, act, policy, seed + k)
         returns.append(total)
         lengths.append(steps)
         speeds.append(float(np.mean(vx)) if vx else None)  # None: the task reports no x_velocity
         # Where the episode ended: the first three coordinates (the planar root's x, z, pitch).
-        last_qpos.append([round(float(q), 4) for q in env.unwrapped.data.qpos[:3]])
+        last_qpos.append(head)
     return {"gym_id": policy["gym_id"], "algo": policy["algo"], "step": policy["step"], "mean": float(np.mean(returns)),
             "std": float(np.std(returns)), "returns": returns, "lengths": lengths,
             "mean_x_velocity": speeds, "last_qpos_head": last_qpos}

@@ -3,11 +3,12 @@
 //! one asked for; a `config.toml` from before the native backend (no `physics` key) is a Rapier
 //! run; a backend that does not exist is refused with the valid names.
 
+mod common;
+
 use std::path::Path;
-use std::process::Command;
 
 fn d2pc(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_d2pc")).args(args).output().unwrap();
+    let out = common::d2pc().args(args).output().unwrap();
     (out.status.success(), String::from_utf8(out.stdout).unwrap(), String::from_utf8(out.stderr).unwrap())
 }
 
@@ -22,8 +23,7 @@ fn eval_physics(run: &Path, extra: &[&str]) -> String {
 
 #[test]
 fn the_backend_is_recorded_and_followed() {
-    let dir = std::env::temp_dir().join(format!("d2pc-physics-choice-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = common::tmp("physics-choice");
     let run = dir.join("run");
     let (ok, _, err) = d2pc(&[
         "train",

@@ -78,27 +78,4 @@ fn check(task: TaskId) {
     assert!(compared * 10 >= g.states.len() * 9, "{}: only {compared} of {} states compared", task.name(), g.states.len());
 }
 
-#[test]
-fn hopper() {
-    check(TaskId::Hopper);
-}
-#[test]
-fn walker2d() {
-    check(TaskId::Walker2d);
-}
-#[test]
-fn half_cheetah() {
-    check(TaskId::HalfCheetah);
-}
-#[test]
-fn ant() {
-    check(TaskId::Ant);
-}
-#[test]
-fn humanoid() {
-    check(TaskId::Humanoid);
-}
-#[test]
-fn inverted_double_pendulum() {
-    check(TaskId::InvertedDoublePendulum);
-}
+test_each_task!(check);

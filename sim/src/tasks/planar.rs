@@ -11,21 +11,22 @@ pub(crate) fn observe(world: &World, exclude_x: bool) -> Vec<f64> {
     q[skip..].iter().copied().chain(clip(v, -10.0, 10.0)).collect()
 }
 
-/// `forward_weight·ẋ + healthy_reward·[healthy] − ctrl_weight·Σa²`.
-pub(crate) fn reward(
-    s: &StepContext,
-    forward_weight: f64,
-    ctrl_weight: f64,
-    healthy_reward: f64,
-    healthy: bool,
-    terminate_when_unhealthy: bool,
-) -> Reward {
+/// The reward options the planar walkers share (Gymnasium's names).
+pub(crate) struct Weights {
+    pub forward_reward_weight: f64,
+    pub ctrl_cost_weight: f64,
+    pub healthy_reward: f64,
+    pub terminate_when_unhealthy: bool,
+}
+
+/// `forward_reward_weight·ẋ + healthy_reward·[healthy] − ctrl_cost_weight·Σa²`.
+pub(crate) fn reward(s: &StepContext, w: Weights, healthy: bool) -> Reward {
     Reward {
-        forward: forward_weight * s.velocity[0],
-        survive: if healthy { healthy_reward } else { 0.0 },
-        ctrl_cost: control_cost(ctrl_weight, s.action),
+        forward: w.forward_reward_weight * s.velocity[0],
+        survive: if healthy { w.healthy_reward } else { 0.0 },
+        ctrl_cost: control_cost(w.ctrl_cost_weight, s.action),
         healthy,
-        terminated: !healthy && terminate_when_unhealthy,
+        terminated: !healthy && w.terminate_when_unhealthy,
         ..Reward::default()
     }
 }

@@ -80,14 +80,13 @@ impl Task for Walker2d {
     }
     fn reward(&self, s: &StepContext) -> Reward {
         let c = &self.cfg;
-        planar::reward(
-            s,
-            c.forward_reward_weight,
-            c.ctrl_cost_weight,
-            c.healthy_reward,
-            self.is_healthy(s.world),
-            c.terminate_when_unhealthy,
-        )
+        let weights = planar::Weights {
+            forward_reward_weight: c.forward_reward_weight,
+            ctrl_cost_weight: c.ctrl_cost_weight,
+            healthy_reward: c.healthy_reward,
+            terminate_when_unhealthy: c.terminate_when_unhealthy,
+        };
+        planar::reward(s, weights, self.is_healthy(s.world))
     }
     fn info(&self, s: &StepContext, r: &Reward) -> Info {
         planar::info(s, r)

@@ -207,3 +207,34 @@ pub fn quantile(v: &mut [f64], p: f64) -> f64 {
     v.sort_by(f64::total_cmp);
     v[((v.len() - 1) as f64 * p).round() as usize]
 }
+
+/// One `#[test]` per task, each calling `$check(TaskId::…)`.
+#[macro_export]
+macro_rules! test_each_task {
+    ($check:ident) => {
+        #[test]
+        fn hopper() {
+            $check(sim::TaskId::Hopper);
+        }
+        #[test]
+        fn walker2d() {
+            $check(sim::TaskId::Walker2d);
+        }
+        #[test]
+        fn half_cheetah() {
+            $check(sim::TaskId::HalfCheetah);
+        }
+        #[test]
+        fn ant() {
+            $check(sim::TaskId::Ant);
+        }
+        #[test]
+        fn humanoid() {
+            $check(sim::TaskId::Humanoid);
+        }
+        #[test]
+        fn inverted_double_pendulum() {
+            $check(sim::TaskId::InvertedDoublePendulum);
+        }
+    };
+}
