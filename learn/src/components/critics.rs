@@ -6,7 +6,6 @@ use crate::adam::AdamConfig;
 use crate::error::{Error, Result};
 use crate::losses::critic_loss;
 use crate::nn::{critic_on_coordinate_variants, Activation, VariantScratch};
-use crate::tensor_io::{TensorMut, TensorRef};
 use faer::{MatRef, Par};
 use rand::Rng;
 
@@ -192,13 +191,4 @@ impl Critics {
         }
     }
 
-    /// Every tensor of the critics' state (`q1`, `q1_target`, `q1_adam`, …).
-    pub fn tensors(&self) -> Vec<TensorRef<'_>> {
-        self.nets.iter().enumerate().flat_map(|(j, n)| n.tensors(&format!("q{}", j + 1))).collect()
-    }
-
-    /// Load destinations matching [`Critics::tensors`].
-    pub fn tensors_mut(&mut self) -> Vec<TensorMut<'_>> {
-        self.nets.iter_mut().enumerate().flat_map(|(j, n)| n.tensors_mut(&format!("q{}", j + 1))).collect()
-    }
 }
