@@ -73,9 +73,22 @@ def passive_tendons(m):
     for t in range(m.ntendon):
         if m.tendon_stiffness[t] or m.tendon_damping[t] or m.tendon_frictionloss[t] or m.tendon_limited[t]:
             raise ValueError(f"tendon {t} acts on the dynamics; the models support passive tendons only")
-    if any(m.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT for a in range(m.nu)):
-        raise ValueError("an actuator drives something other than a joint")
     return m.ntendon
+
+
+def check_actuators(m):
+    """The companion file describes plain motors on joints only (force = gear · clamped ctrl): any
+    other transmission, gain, bias or activation dynamics, or a force limit, is refused here rather
+    than dropped. So are gravity compensation and joint actuator-force limits."""
+    for a in range(m.nu):
+        if m.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT:
+            raise ValueError(f"actuator {a} drives something other than a joint")
+        if (m.actuator_gaintype[a], m.actuator_biastype[a], m.actuator_dyntype[a]) != (0, 0, 0) or m.actuator_gainprm[a, 0] != 1:
+            raise ValueError(f"actuator {a} is not a plain motor")
+        if m.actuator_forcelimited[a]:
+            raise ValueError(f"actuator {a} has a force limit")
+    if any(m.jnt_actfrclimited) or any(m.body_gravcomp):
+        raise ValueError("actuator-force limits on joints or gravity compensation are not described")
 
 
 def nonzero_options(opt):
@@ -159,6 +172,7 @@ def convert(task, xml, frame_skip, out_dir=HERE, change=None):
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
     check_bodies(m)
+    check_actuators(m)
 
     free_root = any(m.jnt_type[j] == 0 for j in range(m.njnt))
     links, joints, geoms_toml, bodies_toml, joints_toml = [], [], [], [], []
@@ -341,7 +355,8 @@ def convert(task, xml, frame_skip, out_dir=HERE, change=None):
         f"disabled = [{', '.join(chr(34) + n + chr(34) for n in flag_names(opt.disableflags, 'mjDSBL_'))}]\n"
         f"enabled = [{', '.join(chr(34) + n + chr(34) for n in flag_names(opt.enableflags, 'mjENBL_'))}]\n"
         f"nonzero_options = [{', '.join(chr(34) + n + chr(34) for n in nonzero_options(opt))}]\n"
-        f"passive_tendons = {passive_tendons(m)}\nequalities = {m.neq}\n\n"
+        f"passive_tendons = {passive_tendons(m)}\nequalities = {m.neq}\n"
+        f"contact_pairs = {m.npair}\ncontact_excludes = {m.nexclude}\n\n"
         + "\n".join(bodies_toml)
         + "\n"
         + "\n".join(joints_toml)

@@ -29,6 +29,8 @@ For each of the six tasks, writes `tests/golden/<task>.json` with
     the step at which the terminating task would have ended), and MuJoCo's own chaos floor on it:
     with qpos moved by 1e-15·N(0, 1), how many steps the per-step rewards stay within 1e-6, and
     the return then;
+  * `capsule_pairs.json`: MuJoCo's contacts between two capsules in 600 random poses, a third of
+    them nearly parallel (the capsule–capsule collider's two-contact branch);
   * for the converter's test-only model variants (`tests/golden/models/`, e.g. a Hopper with
     friction loss on every joint): the model facts and the recorded states only;
   * `saturated`: from the seed-0 reset state, 10 000 control steps each of all-+1, all-−1 and
@@ -447,6 +449,53 @@ def recorded_states(m, frame_skip, scale, gaussian):
     return states
 
 
+CAPSULE_PAIRS = 600
+
+
+def capsule_pairs():
+    """MuJoCo's contacts between two free capsules in random poses (a third with independent axes,
+    a third nearly parallel, a third nearly anti-parallel, within 1e-9 to 1e-3 rad), margin 0: the
+    reference for the capsule–capsule collider's parallel branch, which the task rollouts rarely
+    reach."""
+    rng = np.random.default_rng(7)
+    xml = """<mujoco><worldbody>
+<body><freejoint/><geom type="capsule" size="{} {}" quat="{} {} {} {}"/></body>
+<body pos="{} {} {}"><freejoint/><geom type="capsule" size="{} {}" quat="{} {} {} {}"/></body>
+</worldbody></mujoco>"""
+
+    def quat_to_z(axis):
+        z = np.array([0.0, 0.0, 1.0])
+        v, c = np.cross(z, axis), z @ axis
+        s = np.linalg.norm(v)
+        if s < 1e-15:
+            return np.array([1.0, 0, 0, 0]) if c > 0 else np.array([0.0, 1, 0, 0])
+        angle = np.arctan2(s, c)
+        return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * v / s])
+
+    out = []
+    for k in range(CAPSULE_PAIRS):
+        a1 = rng.normal(size=3)
+        a1 /= np.linalg.norm(a1)
+        kind = k % 3
+        a2 = rng.normal(size=3) if kind == 0 else a1 * (1 if kind == 1 else -1) + rng.normal(size=3) * 10 ** rng.uniform(-9, -3)
+        a2 /= np.linalg.norm(a2)
+        r1, r2 = rng.uniform(0.03, 0.1, 2)
+        h1, h2 = rng.uniform(0.05, 0.3, 2)
+        offset = rng.normal(size=3) * 0.08
+        values = (r1, h1, *quat_to_z(a1), *offset, r2, h2, *quat_to_z(a2))
+        m = mujoco.MjModel.from_xml_string(xml.format(*(float(x) for x in values)))
+        d = mujoco.MjData(m)
+        mujoco.mj_forward(m, d)
+        out.append({
+            "capsules": [
+                {"pos": r(d.geom_xpos[g], 17), "axis": r(d.geom_xmat[g].reshape(3, 3)[:, 2], 17), "size": r(m.geom_size[g][:2], 17)}
+                for g in (0, 1)
+            ],
+            "contacts": [{"dist": float(c.dist), "pos": r(c.pos, 17), "normal": r(c.frame[:3], 17)} for c in d.contact[: d.ncon]],
+        })
+    return out
+
+
 def write(name, out):
     path = os.path.join(OUT, f"{name}.json")
     with open(path, "w") as f:
@@ -477,6 +526,10 @@ def main():
         _, _, scale, gaussian = TASKS[base]
         m = mjcf2urdf.load(xml, change)
         write(name, {"generator": generator, "task": name, "model": model_facts(m, frame_skip), "states": recorded_states(m, frame_skip, scale, gaussian)})
+    path = os.path.join(OUT, "capsule_pairs.json")
+    with open(path, "w") as f:
+        json.dump({"generator": generator, "pairs": capsule_pairs()}, f, separators=(",", ":"))
+    print(f"wrote {path}")
 
 
 if __name__ == "__main__":

@@ -2,7 +2,8 @@
 //! `tests/golden/<task>.json` that is not grazing (no contact, MuJoCo's or ours, within 1e-9 m of
 //! the distance where it starts to act), the contacts equal MuJoCo's: the same count, and per geom
 //! pair the same distances, positions and frames to 1e-9; and the constraint rows have the same
-//! counts by type (limits, contacts). Regenerate the data: `python scripts/mujoco_reference.py`.
+//! counts by type (limits, contacts); and the Newton solver, started cold, converges in a few
+//! iterations. Regenerate the data: `python scripts/mujoco_reference.py`.
 
 mod common;
 
@@ -22,11 +23,14 @@ fn gap(a: &[f64], b: &[f64]) -> f64 {
 fn check(task: TaskId) {
     let g = golden(task);
     let mut world = NativeWorld::new(&Model::builtin(task).unwrap()).unwrap();
-    let (mut compared, mut grazing, mut contacts, mut worst) = (0, 0, 0, 0.0f64);
+    let (mut compared, mut grazing, mut contacts, mut worst, mut most_iterations) = (0, 0, 0, 0.0f64, 0);
     for s in &g.states {
         let at = format!("{} seed {} t {}", task.name(), s.seed, s.t);
         world.set_ctrl(&s.action);
         world.set_state(&s.qpos, &s.qvel);
+        let (iterations, converged) = world.last_solve();
+        assert!(converged, "{at}: the constraint solver stopped after {iterations} iterations without converging");
+        most_iterations = most_iterations.max(iterations);
         let ours: Vec<ContactInfo> = world.contacts().collect();
         let near = |dist: f64, margin: f64| (dist - margin).abs() < GRAZING;
         if ours.iter().any(|c| near(c.dist, c.includemargin)) || s.contacts.iter().any(|c| near(c.dist, c.includemargin)) {
@@ -72,9 +76,10 @@ fn check(task: TaskId) {
         );
     }
     println!(
-        "{}: {compared} states compared ({contacts} contacts, worst error {worst:.1e}), {grazing} grazing states skipped",
+        "{}: {compared} states compared ({contacts} contacts, worst error {worst:.1e}), {grazing} grazing states skipped, solver iterations at most {most_iterations}",
         task.name()
     );
+    assert!(most_iterations <= 12, "{}: a cold-started solve took {most_iterations} Newton iterations", task.name());
     assert!(compared * 10 >= g.states.len() * 9, "{}: only {compared} of {} states compared", task.name(), g.states.len());
 }
 

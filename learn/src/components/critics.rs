@@ -190,5 +190,4 @@ impl Critics {
             n.soft_update(tau);
         }
     }
-
 }

@@ -88,6 +88,10 @@ pub struct ModelOptions {
     pub passive_tendons: usize,
     /// Equality constraints.
     pub equalities: usize,
+    /// Explicit `<contact><pair>` elements.
+    pub contact_pairs: usize,
+    /// `<contact><exclude>` elements.
+    pub contact_excludes: usize,
 }
 
 /// MuJoCo's integrators.

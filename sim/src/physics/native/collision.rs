@@ -174,3 +174,58 @@ fn capsule_capsule(c1: V3, mat1: &M3, s1: V3, c2: V3, mat2: &M3, s2: V3, reach: 
     };
     [touch(low.0, low.1), touch(high.0, high.1)]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A rotation whose z column is `axis` (all a capsule's collider reads of its frame).
+    fn frame_with_z(axis: V3) -> M3 {
+        let (z, _) = normalize(axis);
+        let seed = if z[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+        let (x, _) = normalize(sub(seed, scale(z, dot(z, seed))));
+        let y = cross(z, x);
+        [x[0], y[0], z[0], x[1], y[1], z[1], x[2], y[2], z[2]]
+    }
+
+    /// The capsule–capsule collider against MuJoCo's contacts for 600 random pairs of
+    /// `tests/golden/capsule_pairs.json` (`python scripts/mujoco_reference.py`), a third of them
+    /// nearly parallel and a third nearly anti-parallel, most of them touching: the same number of contacts, and each
+    /// contact's distance, point and normal to 1e-12.
+    #[test]
+    fn capsule_pairs_match_mujoco() {
+        let path = format!("{}/../tests/golden/capsule_pairs.json", env!("CARGO_MANIFEST_DIR"));
+        let golden: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let v3 = |v: &serde_json::Value| -> V3 { std::array::from_fn(|k| v[k].as_f64().unwrap()) };
+        let (mut pairs, mut two, mut contacts) = (0, 0, 0);
+        for (k, pair) in golden["pairs"].as_array().unwrap().iter().enumerate() {
+            let c = &pair["capsules"];
+            let (p1, p2) = (v3(&c[0]["pos"]), v3(&c[1]["pos"]));
+            let (m1, m2) = (frame_with_z(v3(&c[0]["axis"])), frame_with_z(v3(&c[1]["axis"])));
+            let size = |i: usize| [c[i]["size"][0].as_f64().unwrap(), c[i]["size"][1].as_f64().unwrap(), 0.0];
+            let mut ours: Vec<Touch> = capsule_capsule(p1, &m1, size(0), p2, &m2, size(1), 0.0).into_iter().flatten().collect();
+            let theirs = pair["contacts"].as_array().unwrap();
+            assert_eq!(ours.len(), theirs.len(), "pair {k}: {} contacts, MuJoCo {}", ours.len(), theirs.len());
+            let key = |p: V3| (p[0], p[1], p[2]);
+            ours.sort_by(|a, b| key(a.pos).partial_cmp(&key(b.pos)).unwrap());
+            let mut theirs: Vec<(f64, V3, V3)> =
+                theirs.iter().map(|t| (t["dist"].as_f64().unwrap(), v3(&t["pos"]), v3(&t["normal"]))).collect();
+            theirs.sort_by(|a, b| key(a.1).partial_cmp(&key(b.1)).unwrap());
+            for (o, (dist, pos, normal)) in ours.iter().zip(&theirs) {
+                let e = (o.dist - dist).abs().max(norm(sub(o.pos, *pos))).max(norm(sub(o.normal, *normal)));
+                assert!(
+                    e < 1e-12,
+                    "pair {k}: ours dist {} pos {:?} normal {:?}, MuJoCo {dist} {pos:?} {normal:?}",
+                    o.dist,
+                    o.pos,
+                    o.normal
+                );
+            }
+            pairs += 1;
+            two += usize::from(theirs.len() == 2);
+            contacts += theirs.len();
+        }
+        assert!(pairs == 600 && two >= 150 && contacts >= 400, "{pairs} pairs, {two} with two contacts");
+        println!("{pairs} capsule pairs, {contacts} contacts, {two} pairs with two");
+    }
+}

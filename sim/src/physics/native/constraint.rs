@@ -42,7 +42,7 @@ impl Rows {
             &mut self.frictionloss,
             &mut self.imp,
             &mut self.r,
-            &mut self.d,
+            &mut self.inv_r,
             &mut self.aref,
             &mut self.vel,
             &mut self.force,
@@ -249,12 +249,13 @@ fn parameters(m: &NativeModel, d: &mut NativeData) {
         } else {
             -solref[0] / (dw * dw).max(MIN_VAL)
         };
-        let damping = if solref[1] > 0.0 { 2.0 / (dw * solref[0]).max(MIN_VAL) } else { -solref[1] / dw.max(MIN_VAL) };
+        // Both signs agree after the mixed-form check above: the standard form is (τ, ζ) > 0.
+        let damping = if solref[0] > 0.0 { 2.0 / (dw * solref[0]).max(MIN_VAL) } else { -solref[1] / dw.max(MIN_VAL) };
         let vel: f64 = rows.cols[rows.col_start[r]..rows.col_start[r + 1]].iter().map(|&i| rows.jac[r * nv + i] * d.qvel[i]).sum();
         let reg = ((1.0 - imp) * inv_weight / imp).max(MIN_VAL) * edge_factor;
         rows.imp.push(imp);
         rows.r.push(reg);
-        rows.d.push(1.0 / reg);
+        rows.inv_r.push(1.0 / reg);
         rows.vel.push(vel);
         rows.aref.push(-damping * vel - stiffness * imp * (rows.pos[r] - rows.margin[r]));
         rows.force.push(0.0);

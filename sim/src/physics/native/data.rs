@@ -7,7 +7,7 @@ use super::model::NativeModel;
 /// One contact between two geoms (MuJoCo's `mjContact`).
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Contact {
-    /// The two geoms: the force acts from geom 0 onto geom 1.
+    /// The two geoms (`geom[0]` of the lower type): the force acts from `geom[0]` onto `geom[1]`.
     pub geom: [usize; 2],
     /// Index of the geom pair in `NativeModel::pairs` (its contact parameters).
     pub pair: usize,
@@ -51,10 +51,11 @@ pub(crate) struct Rows {
     pub margin: Vec<f64>,
     /// Friction-loss bound (friction-loss rows only).
     pub frictionloss: Vec<f64>,
-    /// Impedance `d`, regularisation `R` and its inverse `D`, reference acceleration.
+    /// Impedance `d(r)`, regularisation `R` and its inverse `D = 1/R` (MuJoCo's `efc_D`),
+    /// reference acceleration.
     pub imp: Vec<f64>,
     pub r: Vec<f64>,
-    pub d: Vec<f64>,
+    pub inv_r: Vec<f64>,
     pub aref: Vec<f64>,
     /// `J·qvel`.
     pub vel: Vec<f64>,
@@ -70,8 +71,10 @@ pub(crate) struct SolverScratch {
     pub grad: Vec<f64>,
     pub search: Vec<f64>,
     pub m_search: Vec<f64>,
+    /// Scratch for the warm start's `M (x − a₀)`.
     pub m_x: Vec<f64>,
-    /// `J·x − aref` and `J·search` per row.
+    /// `J·x − aref` and `J·search` per row (`jp` and `m_x` also hold the warm-start candidate's
+    /// `J·x − aref` and `M (x − a₀)` while the start is chosen).
     pub jar: Vec<f64>,
     pub jp: Vec<f64>,
     /// Each row's zone at the current and at the previous point.
@@ -88,8 +91,10 @@ pub(crate) struct SolverScratch {
     pub minv_jt_ready: Vec<bool>,
     /// The Woodbury step's right-hand side over the active rows.
     pub woodbury: Vec<f64>,
-    /// Iterations of the last solve.
+    /// Newton steps of the last solve, and whether it ended at the minimiser (the zones held,
+    /// or the gradient vanished) rather than at the iteration cap or a failed factorisation.
     pub iterations: usize,
+    pub converged: bool,
 }
 
 /// State saved across the stages of Runge–Kutta.
@@ -220,7 +225,7 @@ impl NativeData {
                 frictionloss: Vec::with_capacity(rows),
                 imp: Vec::with_capacity(rows),
                 r: Vec::with_capacity(rows),
-                d: Vec::with_capacity(rows),
+                inv_r: Vec::with_capacity(rows),
                 aref: Vec::with_capacity(rows),
                 vel: Vec::with_capacity(rows),
                 force: Vec::with_capacity(rows),
@@ -242,6 +247,7 @@ impl NativeData {
                 minv_jt_ready: Vec::with_capacity(rows),
                 woodbury: Vec::with_capacity(nv),
                 iterations: 0,
+                converged: true,
             },
             rk: RungeKuttaScratch {
                 qpos0: zeros(m.nq),

@@ -10,16 +10,26 @@
 use super::data::NativeData;
 use super::kinematics::{com_pos, kinematics, point_jacobian};
 use super::mass_matrix::{composite_rigid_body, factor, solve};
+use super::math::MIN_VAL;
 use super::model::NativeModel;
+use crate::error::{Error, Result};
 use crate::model::JointType;
 
-/// Fills `m.body_invweight0`, `m.dof_invweight0` and `m.mean_inertia`.
-pub(crate) fn set_invweight0(m: &mut NativeModel) {
+/// Fills `m.body_invweight0`, `m.dof_invweight0` and `m.mean_inertia`. A dof with no inertia at
+/// `qpos0` (a joint moving massless bodies, without armature) is an error naming it: `M` would
+/// not be invertible.
+pub(crate) fn set_invweight0(m: &mut NativeModel) -> Result<()> {
     let nv = m.nv;
     let mut d = NativeData::new(m);
     kinematics(m, &mut d);
     com_pos(m, &mut d);
     composite_rigid_body(m, &mut d);
+    if let Some(i) = (0..nv).find(|&i| d.qm[i * nv + i].is_nan() || d.qm[i * nv + i] <= MIN_VAL) {
+        return Err(Error::Model {
+            what: m.name.clone(),
+            reason: format!("dof {i} has inertia {} at qpos0: its joint moves no mass and has no armature", d.qm[i * nv + i]),
+        });
+    }
     m.mean_inertia = if nv == 0 { 1.0 } else { (0..nv).map(|i| d.qm[i * nv + i]).sum::<f64>() / nv as f64 };
     let mut ld = d.qm.clone();
     factor(m, &mut ld);
@@ -74,4 +84,5 @@ pub(crate) fn set_invweight0(m: &mut NativeModel) {
     }
     m.body_invweight0 = body;
     m.dof_invweight0 = dofs;
+    Ok(())
 }

@@ -148,7 +148,8 @@ pub(crate) fn quat_to_mat(q: Quat) -> M3 {
 }
 
 /// `normalise(q ⊗ exp(h·ω))` for a body-frame angular velocity `ω`: the quaternion after turning
-/// at `ω` for `h` seconds (MuJoCo's `mju_quatIntegrate`; `q` need not be normalised).
+/// at `ω` for `h` seconds (`q` need not be normalised; the product is normalised afterwards, which
+/// differs from normalising `q` first by round-off only).
 pub(crate) fn quat_integrate(q: Quat, omega: V3, h: f64) -> Quat {
     let (axis, speed) = normalize(omega);
     let turned = quat_mul(q, quat_axis_angle(axis, speed * h));

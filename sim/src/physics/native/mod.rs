@@ -56,6 +56,8 @@ pub struct ContactInfo {
 pub struct RowCounts {
     /// Dof friction-loss rows.
     pub frictionloss: usize,
+    /// Of those, the ones whose force sits at its bound (`|f| = frictionloss`: the dof slips).
+    pub frictionloss_at_bound: usize,
     /// Joint-limit rows.
     pub limit: usize,
     /// Contact rows (normals and pyramid edges).
@@ -86,6 +88,9 @@ impl NativeWorld {
         self.d.qvel.copy_from_slice(qvel);
         self.d.qacc_warmstart.fill(0.0);
         forward(&self.m, &mut self.d);
+        // The pass leaves its answer as the next warm start: clear it, so the next step depends
+        // on the state and the controls alone.
+        self.d.qacc_warmstart.fill(0.0);
         for w in self.d.cfrc_ext.iter_mut() {
             *w = [0.0; 6];
         }
@@ -194,6 +199,11 @@ impl NativeWorld {
         &self.m.dof_invweight0
     }
 
+    /// Newton steps of the last constraint solve, and whether it reached the minimiser.
+    pub fn last_solve(&self) -> (usize, bool) {
+        (self.d.solver.iterations, self.d.solver.converged)
+    }
+
     /// The contacts of the last forward pass.
     pub fn contacts(&self) -> impl Iterator<Item = ContactInfo> + '_ {
         self.d.contacts.iter().map(|c| {
@@ -205,9 +215,13 @@ impl NativeWorld {
     /// The constraint rows of the last forward pass, by kind.
     pub fn row_counts(&self) -> RowCounts {
         let mut c = RowCounts::default();
-        for k in &self.d.rows.kind[..self.d.rows.n] {
+        let rows = &self.d.rows;
+        for (r, k) in rows.kind[..rows.n].iter().enumerate() {
             match k {
-                data::RowKind::FrictionLoss => c.frictionloss += 1,
+                data::RowKind::FrictionLoss => {
+                    c.frictionloss += 1;
+                    c.frictionloss_at_bound += usize::from(rows.force[r].abs() == rows.frictionloss[r]);
+                }
                 data::RowKind::Limit => c.limit += 1,
                 _ => c.contact += 1,
             }

@@ -314,6 +314,18 @@ impl NativeModel {
             (vec![], vec![], vec![], vec![], vec![], vec![]);
         for g in &c.geom {
             let b = index_of(&g.body)?;
+            let positive = |x: f64| x > 0.0 && x.is_finite();
+            let sized = match g.kind {
+                GeomType::Sphere => positive(g.size[0]),
+                GeomType::Capsule => positive(g.size[0]) && positive(g.size[1]),
+                _ => true,
+            };
+            if !sized {
+                return Err(Error::Model {
+                    what: name.into(),
+                    reason: format!("geom `{}` has size {:?}, expected a positive radius (and half-length)", g.name, g.size),
+                });
+            }
             match g.kind {
                 GeomType::Plane if b != 0 => return Err(unsupported(name, format!("a plane on a moving body (`{}`)", g.name))),
                 GeomType::Box => return Err(unsupported(name, format!("box geoms (`{}`)", g.name))),
@@ -399,6 +411,15 @@ impl NativeModel {
             if jnt_type[j] != JointType::Slide && jnt_type[j] != JointType::Hinge {
                 return Err(unsupported(name, format!("actuator `{}` on a {:?} joint", a.name, jnt_type[j])));
             }
+            if !a.gear.is_finite() || (a.ctrllimited && !(a.ctrlrange[0] <= a.ctrlrange[1] && a.ctrlrange.iter().all(|x| x.is_finite()))) {
+                return Err(Error::Model {
+                    what: name.into(),
+                    reason: format!(
+                        "actuator `{}` has gear {} and control range {:?}, expected a finite gear and lo ≤ hi",
+                        a.name, a.gear, a.ctrlrange
+                    ),
+                });
+            }
             actuator_dof.push(jnt_dofadr[j]);
         }
 
@@ -475,7 +496,7 @@ impl NativeModel {
             pairs,
             max_rows: limit_rows + friction_rows + contact_rows,
         };
-        super::invweight::set_invweight0(&mut model);
+        super::invweight::set_invweight0(&mut model)?;
         Ok(model)
     }
 
@@ -518,6 +539,9 @@ impl NativeModel {
         }
         if o.equalities != 0 {
             return Err(unsupported(name, format!("equality constraints ({})", o.equalities)));
+        }
+        if o.contact_pairs != 0 || o.contact_excludes != 0 {
+            return Err(unsupported(name, format!("explicit contact pairs ({}) or exclusions ({})", o.contact_pairs, o.contact_excludes)));
         }
         if !(o.timestep > 0.0 && o.timestep.is_finite()) || o.impratio < MIN_VAL {
             return Err(Error::Model {
@@ -566,5 +590,73 @@ impl NativeModel {
             margin: ga.margin + gb.margin,
             gap: ga.gap + gb.gap,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::task_id::TaskId;
+
+    /// MuJoCo's contact parameter rules on the Hopper's floor–foot pair, with the geoms changed:
+    /// equal priority mixes solref and solimp by solmix weight and takes the larger condim and
+    /// friction; a higher priority takes that geom's parameters whole; direct-form solrefs
+    /// (negative) take the smaller of each.
+    #[test]
+    fn contact_parameters_mix_as_mujoco_mixes_them() {
+        let base = Model::builtin(TaskId::Hopper).unwrap();
+        let pair = |model: &Model| {
+            let m = NativeModel::new(model).unwrap();
+            let (floor, foot) = (0, model.companion.geom.iter().position(|g| g.name == "foot_geom").unwrap());
+            m.pairs.iter().find(|p| (p.geom1, p.geom2) == (floor, foot)).unwrap().clone()
+        };
+        let mut model = base.clone();
+        {
+            let g = &mut model.companion.geom;
+            let foot = g.iter().position(|g| g.name == "foot_geom").unwrap();
+            g[0].solmix = 3.0; // the floor
+            g[foot].solmix = 1.0;
+            g[0].solref = vec![0.04, 2.0];
+            g[foot].solref = vec![0.02, 1.0];
+            g[0].solimp = vec![0.5, 0.9, 0.01, 0.5, 2.0];
+        }
+        let p = pair(&model);
+        assert_eq!(p.condim, 3, "the larger condim (floor 3, foot 1)");
+        assert_eq!(p.friction[0], 2.0, "the larger friction (foot 2.0)");
+        assert!((p.solref[0] - (0.75 * 0.04 + 0.25 * 0.02)).abs() < 1e-15 && (p.solref[1] - 1.75).abs() < 1e-15, "{:?}", p.solref);
+        assert!((p.solimp[0] - (0.75 * 0.5 + 0.25 * 0.8)).abs() < 1e-15, "{:?}", p.solimp);
+        assert!((p.margin - 0.002).abs() < 1e-15, "margins add up");
+
+        let mut model = base.clone();
+        let foot = model.companion.geom.iter().position(|g| g.name == "foot_geom").unwrap();
+        model.companion.geom[foot].priority = 1;
+        let p = pair(&model);
+        assert_eq!((p.condim, p.friction[0]), (1, 2.0), "the foot's own condim and friction win");
+
+        let mut model = base;
+        model.companion.geom[0].solref = vec![-1000.0, -10.0];
+        model.companion.geom[foot].solref = vec![-2000.0, -5.0];
+        let p = pair(&model);
+        assert_eq!(p.solref, [-2000.0, -10.0], "direct form: the smaller of each");
+    }
+
+    /// A feature the backend does not implement is refused by name when the model loads.
+    #[test]
+    fn unsupported_features_are_refused_by_name() {
+        let base = Model::builtin(TaskId::Hopper).unwrap();
+        let refused = |change: &dyn Fn(&mut Model), words: &str| {
+            let mut model = base.clone();
+            change(&mut model);
+            let err = NativeModel::new(&model).unwrap_err().to_string();
+            assert!(err.contains(words), "{err}");
+        };
+        refused(&|m| m.companion.model.cone = Cone::Elliptic, "elliptic");
+        refused(&|m| m.companion.model.equalities = 1, "equality");
+        refused(&|m| m.companion.model.contact_pairs = 2, "contact pairs");
+        refused(&|m| m.companion.model.enabled = vec!["energy".into()], "enable flag `energy`");
+        refused(&|m| m.companion.geom[1].kind = GeomType::Box, "box geoms");
+        refused(&|m| m.companion.geom[1].size[1] = 0.0, "positive radius");
+        refused(&|m| m.companion.geom[1].condim = 4, "condim 4");
+        refused(&|m| m.companion.actuator[0].ctrlrange = [1.0, -1.0], "lo ≤ hi");
     }
 }

@@ -75,7 +75,7 @@ fn cost_at(m: &NativeModel, d: &NativeData, x: &[f64], dx: &mut [f64], m_dx: &mu
     for r in 0..rows.n {
         let y = row_dot(rows, nv, r, x) - rows.aref[r];
         jar.push(y);
-        cost += row_cost(rows.kind[r], y, rows.d[r], rows.r[r], rows.frictionloss[r]).0;
+        cost += row_cost(rows.kind[r], y, rows.inv_r[r], rows.r[r], rows.frictionloss[r]).0;
     }
     cost
 }
@@ -93,6 +93,7 @@ pub(crate) fn solve(m: &NativeModel, d: &mut NativeData) {
     let nv = m.nv;
     let n = d.rows.n;
     d.solver.iterations = 0;
+    d.solver.converged = true;
     if n == 0 {
         d.qacc.copy_from_slice(&d.qacc_smooth);
         d.qacc_warmstart.copy_from_slice(&d.qacc_smooth);
@@ -111,27 +112,29 @@ pub(crate) fn solve(m: &NativeModel, d: &mut NativeData) {
     std::mem::swap(&mut s.m_x, &mut s.m_dx);
     std::mem::swap(&mut s.jp, &mut s.jar);
     let cost_smooth = cost_at(m, d, &d.qacc_smooth, &mut tmp, &mut s.m_dx, &mut s.jar);
-    if cost_smooth <= cost_warm {
-        x.copy_from_slice(&d.qacc_smooth);
-    } else {
+    // (A non-finite warm-start cost compares false and keeps the unconstrained start.)
+    if cost_warm < cost_smooth {
         std::mem::swap(&mut s.m_x, &mut s.m_dx);
         std::mem::swap(&mut s.jp, &mut s.jar);
+    } else {
+        x.copy_from_slice(&d.qacc_smooth);
     }
 
     let rows = &d.rows;
     let zones = |jar: &[f64], zone: &mut Vec<Zone>| {
         zone.clear();
-        zone.extend((0..n).map(|r| row_cost(rows.kind[r], jar[r], rows.d[r], rows.r[r], rows.frictionloss[r]).2));
+        zone.extend((0..n).map(|r| row_cost(rows.kind[r], jar[r], rows.inv_r[r], rows.r[r], rows.frictionloss[r]).2));
     };
     zones(&s.jar, &mut s.zone);
     let scale = 1.0 / (m.mean_inertia * nv.max(1) as f64);
+    s.converged = false;
     while s.iterations < MAX_ITERATIONS {
         s.iterations += 1;
         // Gradient M (x − a₀) + Jᵀ s'(y).
         s.grad.copy_from_slice(&s.m_dx);
         s.active.clear();
         for r in 0..n {
-            let (_, slope, zone) = row_cost(rows.kind[r], s.jar[r], rows.d[r], rows.r[r], rows.frictionloss[r]);
+            let (_, slope, zone) = row_cost(rows.kind[r], s.jar[r], rows.inv_r[r], rows.r[r], rows.frictionloss[r]);
             if slope != 0.0 {
                 for &i in &rows.cols[rows.col_start[r]..rows.col_start[r + 1]] {
                     s.grad[i] += rows.jac[r * nv + i] * slope;
@@ -143,6 +146,7 @@ pub(crate) fn solve(m: &NativeModel, d: &mut NativeData) {
         }
         let gnorm = s.grad.iter().map(|g| g * g).sum::<f64>().sqrt();
         if gnorm * scale < GRADIENT_TOLERANCE {
+            s.converged = true;
             break;
         }
         // The Newton direction p = −H⁻¹ g, H = M + Σ_quadratic D Jᵀ J.
@@ -157,6 +161,8 @@ pub(crate) fn solve(m: &NativeModel, d: &mut NativeData) {
         }
         let alpha = line_search(m, rows, &mut s);
         if alpha <= 0.0 {
+            // No descent along the Newton direction: the gradient is round-off.
+            s.converged = true;
             break;
         }
         for i in 0..nv {
@@ -169,6 +175,7 @@ pub(crate) fn solve(m: &NativeModel, d: &mut NativeData) {
         std::mem::swap(&mut s.zone, &mut s.previous_zone);
         zones(&s.jar, &mut s.zone);
         if s.zone == s.previous_zone {
+            s.converged = true;
             break;
         }
     }
@@ -178,7 +185,7 @@ pub(crate) fn solve(m: &NativeModel, d: &mut NativeData) {
     let rows = &mut d.rows;
     for r in 0..n {
         let y = row_dot(rows, nv, r, &x) - rows.aref[r];
-        let f = -row_cost(rows.kind[r], y, rows.d[r], rows.r[r], rows.frictionloss[r]).1;
+        let f = -row_cost(rows.kind[r], y, rows.inv_r[r], rows.r[r], rows.frictionloss[r]).1;
         rows.force[r] = f;
         if f != 0.0 {
             for &i in &rows.cols[rows.col_start[r]..rows.col_start[r + 1]] {
@@ -207,7 +214,7 @@ fn newton_step_dense(m: &NativeModel, d: &NativeData, s: &mut SolverScratch) -> 
     for &r in &s.active {
         let cols = &rows.cols[rows.col_start[r]..rows.col_start[r + 1]];
         let row = &rows.jac[r * nv..(r + 1) * nv];
-        let dr = rows.d[r];
+        let dr = rows.inv_r[r];
         for (a, &i) in cols.iter().enumerate() {
             let di = dr * row[i];
             for &k in &cols[..=a] {
@@ -288,7 +295,7 @@ fn line_search(m: &NativeModel, rows: &Rows, s: &mut SolverScratch) -> f64 {
         let mut g = alpha * p_m_p + smooth_slope;
         for r in 0..rows.n {
             if jp[r] != 0.0 {
-                g += jp[r] * row_cost(rows.kind[r], jar[r] + alpha * jp[r], rows.d[r], rows.r[r], rows.frictionloss[r]).1;
+                g += jp[r] * row_cost(rows.kind[r], jar[r] + alpha * jp[r], rows.inv_r[r], rows.r[r], rows.frictionloss[r]).1;
             }
         }
         g
