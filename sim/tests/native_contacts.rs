@@ -3,7 +3,7 @@
 //! the distance where it starts to act), the contacts equal MuJoCo's: the same count, and per geom
 //! pair the same distances, positions and frames to 1e-9; and the constraint rows have the same
 //! counts by type (limits, contacts); and the Newton solver, started cold, converges in a few
-//! iterations. Regenerate the data: `python scripts/mujoco_reference.py`.
+//! iterations, as does every warm-started solve of the control step that follows. Regenerate the data: `python scripts/mujoco_reference.py`.
 
 mod common;
 
@@ -23,7 +23,7 @@ fn gap(a: &[f64], b: &[f64]) -> f64 {
 fn check(task: TaskId) {
     let g = golden(task);
     let mut world = NativeWorld::new(&Model::builtin(task).unwrap()).unwrap();
-    let (mut compared, mut grazing, mut contacts, mut worst, mut most_iterations) = (0, 0, 0, 0.0f64, 0);
+    let (mut compared, mut grazing, mut contacts, mut worst, mut most_iterations, mut warm_solves) = (0, 0, 0, 0.0f64, 0, 0);
     for s in &g.states {
         let at = format!("{} seed {} t {}", task.name(), s.seed, s.t);
         world.set_ctrl(&s.action);
@@ -74,9 +74,15 @@ fn check(task: TaskId) {
             (s.rows.frictionloss, s.rows.limit, s.rows.contact),
             "{at}: constraint rows (friction loss, limit, contact)"
         );
+        // The control step from here: its warm-started solves (every stage's) converge too.
+        for _ in 0..g.model.frame_skip {
+            world.step().unwrap();
+        }
+        assert_eq!(world.unconverged_solves(), 0, "{at}: a solve of the next control step stopped short of the minimiser");
+        warm_solves += g.model.frame_skip;
     }
     println!(
-        "{}: {compared} states compared ({contacts} contacts, worst error {worst:.1e}), {grazing} grazing states skipped, solver iterations at most {most_iterations}",
+        "{}: {compared} states compared ({contacts} contacts, worst error {worst:.1e}), {grazing} grazing states skipped, cold solves converged in at most {most_iterations} iterations, the {warm_solves} physics steps after them converged at every solve",
         task.name()
     );
     assert!(most_iterations <= 12, "{}: a cold-started solve took {most_iterations} Newton iterations", task.name());

@@ -41,6 +41,7 @@ fn friction_loss_rows_solve_to_mujocos_answer() {
         for _ in 0..g.model.frame_skip {
             world.step().unwrap();
         }
+        assert_eq!(world.unconverged_solves(), 0, "{at}: a solve of the control step stopped short of the minimiser");
         errors.push(norm(world.qvel().iter().zip(&s.next_qvel).map(|(a, b)| a - b)) / scale);
     }
     let (median, worst) = (quantile(&mut errors.clone(), 0.5), quantile(&mut errors, 1.0));

@@ -91,10 +91,15 @@ pub(crate) struct SolverScratch {
     pub minv_jt_ready: Vec<bool>,
     /// The Woodbury step's right-hand side over the active rows.
     pub woodbury: Vec<f64>,
-    /// Newton steps of the last solve, and whether it ended at the minimiser (the zones held,
-    /// or the gradient vanished) rather than at the iteration cap or a failed factorisation.
+    /// Iterations of the last solve (each evaluates the gradient; all but one that ends on the
+    /// gradient test take a Newton step), and whether it ended at the minimiser (the gradient
+    /// vanished, a step kept every row in its zone, or no descent was left at a gradient below
+    /// MuJoCo's tolerance) rather than at the iteration cap, a failed factorisation or a
+    /// non-finite value.
     pub iterations: usize,
     pub converged: bool,
+    /// Solves that did not converge since the counter was last cleared (by `set_state`).
+    pub unconverged_solves: usize,
 }
 
 /// State saved across the stages of Runge–Kutta.
@@ -248,6 +253,7 @@ impl NativeData {
                 woodbury: Vec::with_capacity(nv),
                 iterations: 0,
                 converged: true,
+                unconverged_solves: 0,
             },
             rk: RungeKuttaScratch {
                 qpos0: zeros(m.nq),

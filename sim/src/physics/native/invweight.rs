@@ -24,10 +24,15 @@ pub(crate) fn set_invweight0(m: &mut NativeModel) -> Result<()> {
     kinematics(m, &mut d);
     com_pos(m, &mut d);
     composite_rigid_body(m, &mut d);
-    if let Some(i) = (0..nv).find(|&i| d.qm[i * nv + i].is_nan() || d.qm[i * nv + i] <= MIN_VAL) {
+    if let Some(i) = (0..nv).find(|&i| !d.qm[i * nv + i].is_finite() || d.qm[i * nv + i] <= MIN_VAL) {
+        let joint = (0..m.jnt_dofadr.len()).rev().find(|&j| m.jnt_dofadr[j] <= i).map_or("?", |j| m.jnt_name[j].as_str());
         return Err(Error::Model {
             what: m.name.clone(),
-            reason: format!("dof {i} has inertia {} at qpos0: its joint moves no mass and has no armature", d.qm[i * nv + i]),
+            reason: format!(
+                "dof {i} (joint `{joint}`) has inertia {} at qpos0, expected a finite value above {MIN_VAL:e}: \
+                 the bodies it moves and its armature give it no inertia",
+                d.qm[i * nv + i]
+            ),
         });
     }
     m.mean_inertia = if nv == 0 { 1.0 } else { (0..nv).map(|i| d.qm[i * nv + i]).sum::<f64>() / nv as f64 };

@@ -91,6 +91,7 @@ impl NativeWorld {
         // The pass leaves its answer as the next warm start: clear it, so the next step depends
         // on the state and the controls alone.
         self.d.qacc_warmstart.fill(0.0);
+        self.d.solver.unconverged_solves = 0;
         for w in self.d.cfrc_ext.iter_mut() {
             *w = [0.0; 6];
         }
@@ -199,9 +200,15 @@ impl NativeWorld {
         &self.m.dof_invweight0
     }
 
-    /// Newton steps of the last constraint solve, and whether it reached the minimiser.
+    /// Iterations of the last constraint solve, and whether it reached the minimiser.
     pub fn last_solve(&self) -> (usize, bool) {
         (self.d.solver.iterations, self.d.solver.converged)
+    }
+
+    /// The constraint solves since the last `set_state` (its own forward pass excluded) that
+    /// stopped short of the minimiser; every stage of every step solves once.
+    pub fn unconverged_solves(&self) -> usize {
+        self.d.solver.unconverged_solves
     }
 
     /// The contacts of the last forward pass.

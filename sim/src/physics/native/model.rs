@@ -77,6 +77,7 @@ pub(crate) struct NativeModel {
     /// The last dof at or above the body (the dof its motion hangs from), if any.
     pub body_last_dof: Vec<Option<usize>>,
 
+    pub jnt_name: Vec<String>,
     pub jnt_type: Vec<JointType>,
     pub jnt_body: Vec<usize>,
     pub jnt_qposadr: Vec<usize>,
@@ -199,6 +200,7 @@ impl NativeModel {
         let mut body_jnt_count = vec![0; nbody];
         let mut body_dof_start = vec![0; nbody];
         let mut body_dof_count = vec![0; nbody];
+        let jnt_name: Vec<String> = c.joint.iter().map(|j| j.name.clone()).collect();
         let (mut jnt_type, mut jnt_body, mut jnt_qposadr, mut jnt_dofadr) = (vec![], vec![], vec![], vec![]);
         let (mut jnt_pos, mut jnt_axis, mut jnt_limited, mut jnt_range, mut jnt_margin) = (vec![], vec![], vec![], vec![], vec![]);
         let (mut jnt_solref, mut jnt_solimp, mut jnt_stiffness) = (vec![], vec![], vec![]);
@@ -411,13 +413,18 @@ impl NativeModel {
             if jnt_type[j] != JointType::Slide && jnt_type[j] != JointType::Hinge {
                 return Err(unsupported(name, format!("actuator `{}` on a {:?} joint", a.name, jnt_type[j])));
             }
-            if !a.gear.is_finite() || (a.ctrllimited && !(a.ctrlrange[0] <= a.ctrlrange[1] && a.ctrlrange.iter().all(|x| x.is_finite()))) {
+            if !a.gear.is_finite() {
                 return Err(Error::Model {
                     what: name.into(),
-                    reason: format!(
-                        "actuator `{}` has gear {} and control range {:?}, expected a finite gear and lo ≤ hi",
-                        a.name, a.gear, a.ctrlrange
-                    ),
+                    reason: format!("actuator `{}` has gear {}, expected a finite number", a.name, a.gear),
+                });
+            }
+            // MuJoCo's compiler refuses an empty range too ("invalid control range").
+            let [lo, hi] = a.ctrlrange;
+            if a.ctrllimited && !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(Error::Model {
+                    what: name.into(),
+                    reason: format!("actuator `{}` has control range [{lo}, {hi}], expected finite bounds with lo < hi", a.name),
                 });
             }
             actuator_dof.push(jnt_dofadr[j]);
@@ -463,6 +470,7 @@ impl NativeModel {
             jnt_limited,
             jnt_range,
             jnt_margin,
+            jnt_name,
             jnt_solref,
             jnt_solimp,
             jnt_stiffness,
@@ -657,6 +665,19 @@ mod tests {
         refused(&|m| m.companion.geom[1].kind = GeomType::Box, "box geoms");
         refused(&|m| m.companion.geom[1].size[1] = 0.0, "positive radius");
         refused(&|m| m.companion.geom[1].condim = 4, "condim 4");
-        refused(&|m| m.companion.actuator[0].ctrlrange = [1.0, -1.0], "lo ≤ hi");
+        refused(&|m| m.companion.actuator[0].ctrlrange = [1.0, -1.0], "lo < hi");
+        refused(&|m| m.companion.actuator[0].ctrlrange = [0.5, 0.5], "control range [0.5, 0.5]");
+        refused(&|m| m.companion.actuator[0].gear = f64::NAN, "has gear NaN, expected a finite number");
+        refused(&|m| m.companion.geom[1].size[0] = f64::NAN, "positive radius");
+        refused(&|m| m.companion.model.contact_excludes = 1, "exclusions (1)");
+        // A joint whose bodies have no mass and no armature: M is singular.
+        refused(
+            &|m| {
+                let foot = m.companion.body.iter().position(|b| b.name == "foot").unwrap();
+                (m.companion.body[foot].mass, m.companion.body[foot].inertia) = (0.0, [0.0; 3]);
+                m.companion.joint.iter_mut().find(|j| j.name == "foot_joint").unwrap().armature = 0.0;
+            },
+            "dof 5 (joint `foot_joint`) has inertia 0",
+        );
     }
 }

@@ -19,6 +19,9 @@ use super::model::NativeModel;
 
 /// Tolerance on the scaled gradient `|g| / (mean inertia · nv)` (MuJoCo stops at its 1e-8).
 const GRADIENT_TOLERANCE: f64 = 1e-13;
+/// When the line search finds no descent, the point counts as converged only if its scaled
+/// gradient is below MuJoCo's own tolerance.
+const NO_DESCENT_TOLERANCE: f64 = 1e-8;
 /// Newton iterations at most (MuJoCo's default cap; convergence takes 1–4 here).
 const MAX_ITERATIONS: usize = 100;
 
@@ -145,6 +148,9 @@ pub(crate) fn solve(m: &NativeModel, d: &mut NativeData) {
             }
         }
         let gnorm = s.grad.iter().map(|g| g * g).sum::<f64>().sqrt();
+        if !gnorm.is_finite() {
+            break; // a non-finite state: not converged, and the step's check reports it
+        }
         if gnorm * scale < GRADIENT_TOLERANCE {
             s.converged = true;
             break;
@@ -160,9 +166,9 @@ pub(crate) fn solve(m: &NativeModel, d: &mut NativeData) {
             s.jp.push(row_dot(rows, nv, r, &s.search));
         }
         let alpha = line_search(m, rows, &mut s);
-        if alpha <= 0.0 {
-            // No descent along the Newton direction: the gradient is round-off.
-            s.converged = true;
+        if alpha.is_nan() || alpha <= 0.0 {
+            // No descent along the Newton direction: converged if the gradient is round-off.
+            s.converged = alpha == 0.0 && gnorm * scale < NO_DESCENT_TOLERANCE;
             break;
         }
         for i in 0..nv {
@@ -179,6 +185,7 @@ pub(crate) fn solve(m: &NativeModel, d: &mut NativeData) {
             break;
         }
     }
+    s.unconverged_solves += usize::from(!s.converged);
 
     // Forces at the solution (from J x − aref recomputed, not the running sum).
     d.qfrc_constraint.fill(0.0);
