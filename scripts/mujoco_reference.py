@@ -464,13 +464,9 @@ def capsule_pairs():
 </worldbody></mujoco>"""
 
     def quat_to_z(axis):
-        z = np.array([0.0, 0.0, 1.0])
-        v, c = np.cross(z, axis), z @ axis
-        s = np.linalg.norm(v)
-        if s < 1e-15:
-            return np.array([1.0, 0, 0, 0]) if c > 0 else np.array([0.0, 1, 0, 0])
-        angle = np.arctan2(s, c)
-        return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * v / s])
+        q = np.zeros(4)
+        mujoco.mju_quatZ2Vec(q, axis)
+        return q
 
     out = []
     for k in range(CAPSULE_PAIRS):
@@ -496,11 +492,11 @@ def capsule_pairs():
     return out
 
 
-def write(name, out):
+def write(name, out, items="states"):
     path = os.path.join(OUT, f"{name}.json")
     with open(path, "w") as f:
         json.dump(out, f, separators=(",", ":"))
-    print(f"wrote {path}: {len(out['states'])} states, {os.path.getsize(path) / 1e6:.2f} MB")
+    print(f"wrote {path}: {len(out[items])} {items}, {os.path.getsize(path) / 1e6:.2f} MB")
 
 
 def main():
@@ -526,10 +522,7 @@ def main():
         _, _, scale, gaussian = TASKS[base]
         m = mjcf2urdf.load(xml, change)
         write(name, {"generator": generator, "task": name, "model": model_facts(m, frame_skip), "states": recorded_states(m, frame_skip, scale, gaussian)})
-    path = os.path.join(OUT, "capsule_pairs.json")
-    with open(path, "w") as f:
-        json.dump({"generator": generator, "pairs": capsule_pairs()}, f, separators=(",", ":"))
-    print(f"wrote {path}")
+    write("capsule_pairs", {"generator": generator, "pairs": capsule_pairs()}, items="pairs")
 
 
 if __name__ == "__main__":

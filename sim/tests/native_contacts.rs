@@ -23,7 +23,7 @@ fn gap(a: &[f64], b: &[f64]) -> f64 {
 fn check(task: TaskId) {
     let g = golden(task);
     let mut world = NativeWorld::new(&Model::builtin(task).unwrap()).unwrap();
-    let (mut compared, mut grazing, mut contacts, mut worst, mut most_iterations, mut warm_solves) = (0, 0, 0, 0.0f64, 0, 0);
+    let (mut compared, mut grazing, mut contacts, mut worst, mut most_iterations, mut steps_after) = (0, 0, 0, 0.0f64, 0, 0);
     for s in &g.states {
         let at = format!("{} seed {} t {}", task.name(), s.seed, s.t);
         world.set_ctrl(&s.action);
@@ -79,10 +79,10 @@ fn check(task: TaskId) {
             world.step().unwrap();
         }
         assert_eq!(world.unconverged_solves(), 0, "{at}: a solve of the next control step stopped short of the minimiser");
-        warm_solves += g.model.frame_skip;
+        steps_after += g.model.frame_skip;
     }
     println!(
-        "{}: {compared} states compared ({contacts} contacts, worst error {worst:.1e}), {grazing} grazing states skipped, cold solves converged in at most {most_iterations} iterations, the {warm_solves} physics steps after them converged at every solve",
+        "{}: {compared} states compared ({contacts} contacts, worst error {worst:.1e}), {grazing} grazing states skipped, cold solves converged in at most {most_iterations} iterations, the {steps_after} physics steps after them converged at every solve",
         task.name()
     );
     assert!(most_iterations <= 12, "{}: a cold-started solve took {most_iterations} Newton iterations", task.name());

@@ -179,13 +179,11 @@ fn capsule_capsule(c1: V3, mat1: &M3, s1: V3, c2: V3, mat2: &M3, s2: V3, reach: 
 mod tests {
     use super::*;
 
-    /// A rotation whose z column is `axis` (all a capsule's collider reads of its frame).
+    /// A rotation whose z column is `axis` (all a capsule's collider reads of its frame): the
+    /// contact frame's rows `(axis, t₁, t₂)` as the columns `(t₁, t₂, axis)`.
     fn frame_with_z(axis: V3) -> M3 {
-        let (z, _) = normalize(axis);
-        let seed = if z[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
-        let (x, _) = normalize(sub(seed, scale(z, dot(z, seed))));
-        let y = cross(z, x);
-        [x[0], y[0], z[0], x[1], y[1], z[1], x[2], y[2], z[2]]
+        let rows = frame(axis, [0.0; 3]);
+        std::array::from_fn(|k| rows[((k % 3 + 1) % 3) * 3 + k / 3])
     }
 
     /// The capsule–capsule collider against MuJoCo's contacts for 600 random pairs of
