@@ -63,16 +63,7 @@ pub(crate) fn factor(m: &NativeModel, a: &mut [f64]) {
 /// Solves `(Lᵀ D L) x = x` in place with the factor from [`factor`].
 pub(crate) fn solve(m: &NativeModel, ld: &[f64], x: &mut [f64]) {
     let nv = m.nv;
-    // Lᵀ z = b, from the leaves up.
-    for k in (0..nv).rev() {
-        let xk = x[k];
-        if xk != 0.0 {
-            let row = &ld[k * nv..(k + 1) * nv];
-            for &i in m.ancestors(k) {
-                x[i] -= row[i] * xk;
-            }
-        }
-    }
+    solve_transposed_factor(m, ld, x);
     for k in 0..nv {
         x[k] /= ld[k * nv + k];
     }
@@ -84,6 +75,31 @@ pub(crate) fn solve(m: &NativeModel, ld: &[f64], x: &mut [f64]) {
             v -= row[i] * x[i];
         }
         x[k] = v;
+    }
+}
+
+/// Half of a solve, `x ← D^{-1/2} L⁻ᵀ x`, with `inv_sqrt_d[k] = 1 / √D[k]`: for `y = D^{-1/2} L⁻ᵀ a`
+/// and `z` alike from `b`, `y · z = aᵀ M⁻¹ b`, which is how the dual's `J M⁻¹ Jᵀ` is built at half
+/// the cost of full solves (and exactly symmetric).
+pub(crate) fn half_solve(m: &NativeModel, ld: &[f64], inv_sqrt_d: &[f64], x: &mut [f64]) {
+    solve_transposed_factor(m, ld, x);
+    for (v, s) in x.iter_mut().zip(inv_sqrt_d) {
+        *v *= s;
+    }
+}
+
+/// `Lᵀ z = x` in place, from the leaves up (skipping zeros, so a sparse `x` costs only its dofs'
+/// ancestors).
+fn solve_transposed_factor(m: &NativeModel, ld: &[f64], x: &mut [f64]) {
+    let nv = m.nv;
+    for k in (0..nv).rev() {
+        let xk = x[k];
+        if xk != 0.0 {
+            let row = &ld[k * nv..(k + 1) * nv];
+            for &i in m.ancestors(k) {
+                x[i] -= row[i] * xk;
+            }
+        }
     }
 }
 

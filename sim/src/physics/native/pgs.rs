@@ -38,8 +38,10 @@ const MAX_COST_RISE: f64 = 1e-10;
 /// (nothing in it carries from one solve to the next: the sweep order restarts every solve).
 #[derive(Clone, Debug)]
 pub(crate) struct PgsScratch {
-    /// `M⁻¹ Jᵣᵀ` per row (`n × nv`).
-    minv_jt: Vec<f64>,
+    /// `D^{-1/2} L⁻ᵀ Jᵣᵀ` per row (`n × nv`), with `M = Lᵀ D L`: `AR`'s products are their dots.
+    half_minv_jt: Vec<f64>,
+    /// `1 / √D` of `M`'s factor.
+    inv_sqrt_d: Vec<f64>,
     /// `AR = J M⁻¹ Jᵀ + diag(R)` (`n × n`, row-major, symmetric).
     ar: Vec<f64>,
     /// `b = J qacc_smooth − aref`.
@@ -58,7 +60,8 @@ impl PgsScratch {
     pub(crate) fn new(m: &NativeModel) -> Self {
         let rows = m.max_rows;
         Self {
-            minv_jt: Vec::with_capacity(rows * m.nv),
+            half_minv_jt: Vec::with_capacity(rows * m.nv),
+            inv_sqrt_d: Vec::with_capacity(m.nv),
             ar: Vec::with_capacity(rows * rows),
             b: Vec::with_capacity(rows),
             inv_diag: Vec::with_capacity(rows),
@@ -98,17 +101,21 @@ pub(crate) fn solve(m: &NativeModel, d: &mut NativeData, p: &mut PgsScratch) -> 
 fn build_dual(m: &NativeModel, d: &NativeData, p: &mut PgsScratch) {
     let (nv, n) = (m.nv, d.rows.n);
     let rows = &d.rows;
-    p.minv_jt.clear();
-    p.minv_jt.extend_from_slice(&rows.jac[..n * nv]);
-    for y in p.minv_jt.chunks_exact_mut(nv) {
-        mass_matrix::solve(m, &d.qld, y);
+    p.inv_sqrt_d.clear();
+    p.inv_sqrt_d.extend((0..nv).map(|k| 1.0 / d.qld[k * nv + k].sqrt()));
+    p.half_minv_jt.clear();
+    p.half_minv_jt.extend_from_slice(&rows.jac[..n * nv]);
+    for y in p.half_minv_jt.chunks_exact_mut(nv) {
+        mass_matrix::half_solve(m, &d.qld, &p.inv_sqrt_d, y);
     }
-    // One triangle computed and mirrored, so AR is exactly symmetric (as MuJoCo's Y Yᵀ is).
+    // AR = Y Yᵀ + diag(R) with Y's rows the half solves: one triangle computed and mirrored, so
+    // it is exactly symmetric.
     p.ar.clear();
     p.ar.resize(n * n, 0.0);
     for r in 0..n {
+        let y_r = &p.half_minv_jt[r * nv..(r + 1) * nv];
         for s in 0..=r {
-            let a = row_dot(rows, nv, r, &p.minv_jt[s * nv..(s + 1) * nv]);
+            let a = dot(y_r, &p.half_minv_jt[s * nv..(s + 1) * nv]);
             p.ar[r * n + s] = a;
             p.ar[s * n + r] = a;
         }
