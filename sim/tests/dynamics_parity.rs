@@ -2,10 +2,10 @@
 //! warm start and action of `tests/golden/<task>.json`, one control step, then the new `qvel`
 //! against MuJoCo's: `e = |v_pred − v_mj| / S` with `S` the root mean square of `|v_mj − v_prev|`
 //! over the task's transitions (norms over dofs). Prints the median and 90th percentile per task
-//! and backend, side by side. Thresholds: the native backend (check 3 of the physics issue) median
+//! and backend, side by side. Thresholds: the native backend median
 //! ≤ 1e-13 and 90th percentile ≤ 1e-12 on every task (measured ≤ 1.5e-15 and ≤ 5.6e-15:
-//! round-off; Humanoid, on MuJoCo's PGS from MuJoCo's `qacc_warmstart`, 1.5e-15 and 3.1e-15), and
-//! the next `qpos` within 1e-12 of its scale; the Rapier backend (the simulator issue) median
+//! round-off; Humanoid, on MuJoCo's PGS from MuJoCo's `qacc_warmstart`, 1.6e-15 and 3.2e-15), and
+//! the next `qpos` within 1e-12 of its scale; the Rapier backend median
 //! ≤ 0.25 and 90th percentile ≤ 1.0 (pendulum median ≤ 0.10). Also, on the Rapier backend: 1000
 //! control steps of random actions stay finite with no geom deep in the ground (the native
 //! backend's stability is `tests/native_stability.rs`).

@@ -1,4 +1,4 @@
-//! Native backend, check 1 of the physics issue: the model constants `body_invweight0` and
+//! Native backend, model constants: the model constants `body_invweight0` and
 //! `dof_invweight0` equal MuJoCo's (`tests/golden/<task>.json`, `model`) to 1e-12 relative, for
 //! all six models (measured: 4e-14 at worst, Humanoid's `dof_invweight0`). Regenerate the data:
 //! `python scripts/mujoco_reference.py`.

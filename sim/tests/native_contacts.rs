@@ -1,4 +1,4 @@
-//! Native backend, check 2 of the physics issue: at every recorded state of
+//! Native backend, contacts: at every recorded state of
 //! `tests/golden/<task>.json` that is not grazing (no contact, MuJoCo's or ours, within 1e-9 m of
 //! the distance where it starts to act), the contacts equal MuJoCo's: the same count, and per geom
 //! pair the same distances, positions and frames to 1e-12 (measured: 4e-15 at worst); and the

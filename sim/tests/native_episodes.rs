@@ -1,4 +1,4 @@
-//! Native backend, check 4 of the physics issue, on Gymnasium's own reset states (seeds 0–4 of
+//! Native backend, episodes, on Gymnasium's own reset states (seeds 0–4 of
 //! `tests/golden/<task>.json`, `episodes`):
 //! - the first observation equals Gymnasium's entry for entry (`set_state` keeps `qpos` as given,
 //!   an unnormalised quaternion included), to 1e-12;

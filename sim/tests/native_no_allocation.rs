@@ -1,4 +1,4 @@
-//! Native backend, check 6 of the physics issue: a control step allocates nothing. A counting
+//! Native backend, allocation: a control step allocates nothing. A counting
 //! global allocator counts heap allocations while each task takes 200 control steps of random
 //! actions (after 50 to reach contact-rich states); the count must be 0.
 

@@ -1,4 +1,4 @@
-//! Native backend, check 5 of the physics issue: 100 000 control steps of uniform random actions
+//! Native backend, stability: 100 000 control steps of uniform random actions
 //! per task stay finite (no reset, termination ignored); then, from Gymnasium's seed-0 reset state,
 //! 10 000 steps each of saturated actions (all +1, all −1, and alternating every step), and no geom
 //! sinks deeper into the floor than in MuJoCo on the same actions (`tests/golden/<task>.json`,
