@@ -121,3 +121,57 @@ pub(crate) fn mul(m: &NativeModel, qm: &[f64], x: &[f64], y: &mut [f64]) {
         y[i] += yi;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Model;
+    use crate::task_id::TaskId;
+
+    /// A value in (−1, 1) that varies with `i` (no generator needed for a fixed test input).
+    fn wobble(i: usize) -> f64 {
+        (i as f64 * 12.9898).sin()
+    }
+
+    /// On Humanoid's dof tree, with `M = Lᵀ D L` built from a known `L` and `D`, the half solves
+    /// of two vectors dot to `aᵀ M⁻¹ b` as the full solve gives it.
+    #[test]
+    fn half_solves_dot_to_the_full_solve() {
+        let m = NativeModel::new(&Model::builtin(TaskId::Humanoid).unwrap()).unwrap();
+        let nv = m.nv;
+        let mut l = vec![0.0; nv * nv];
+        let d: Vec<f64> = (0..nv).map(|k| 0.5 + wobble(k).abs()).collect();
+        for k in 0..nv {
+            l[k * nv + k] = 1.0;
+            for &i in m.ancestors(k) {
+                l[k * nv + i] = 0.3 * wobble(k * nv + i);
+            }
+        }
+        // M[i][j] = Σ_k L[k][i] D[k] L[k][j].
+        let mut qm = vec![0.0; nv * nv];
+        for i in 0..nv {
+            for j in 0..nv {
+                qm[i * nv + j] = (0..nv).map(|k| l[k * nv + i] * d[k] * l[k * nv + j]).sum();
+            }
+        }
+        let mut ld = qm.clone();
+        factor(&m, &mut ld);
+        let inv_sqrt_d: Vec<f64> = (0..nv).map(|k| 1.0 / ld[k * nv + k].sqrt()).collect();
+        let a: Vec<f64> = (0..nv).map(|i| wobble(100 + i)).collect();
+        // A sparse right-hand side, as a constraint row is.
+        let b: Vec<f64> = (0..nv).map(|i| if i % 3 == 0 { wobble(200 + i) } else { 0.0 }).collect();
+        let (mut ya, mut yb, mut minv_b) = (a.clone(), b.clone(), b.clone());
+        half_solve(&m, &ld, &inv_sqrt_d, &mut ya);
+        half_solve(&m, &ld, &inv_sqrt_d, &mut yb);
+        solve(&m, &ld, &mut minv_b);
+        let half: f64 = ya.iter().zip(&yb).map(|(x, y)| x * y).sum();
+        let full: f64 = a.iter().zip(&minv_b).map(|(x, y)| x * y).sum();
+        let scale = a.iter().zip(&minv_b).map(|(x, y)| (x * y).abs()).sum::<f64>();
+        println!("half solves against the full solve: {:.1e} of the scale", (half - full).abs() / scale);
+        assert!((half - full).abs() <= 1e-14 * scale, "half {half}, full {full}");
+        // And the factor is the one M was built from.
+        for k in 0..nv {
+            assert!((ld[k * nv + k] - d[k]).abs() <= 1e-13 * d[k], "D[{k}]");
+        }
+    }
+}
