@@ -211,6 +211,20 @@ def fmt(x, digits=2):
     return "–" if x is None or not math.isfinite(x) else f"{x:.{digits}f}"
 
 
+def print_statistics(r, shift, ours, ours_label, mujoco_label):
+    """The table of means ± SE, ratios of means and Welch's t, for the side keyed `ours` (its
+    label `ours_label`), MuJoCo and MuJoCo's noise floor."""
+    M, S, W, Q = r["mean"], r["se"], r["welch"], r["ratio_of_means"]
+    print("\n| | mean return ± SE | ratio of means to MuJoCo | Welch t vs MuJoCo | Welch df |")
+    print("| --- | ---: | ---: | ---: | ---: |")
+    print(f"| {mujoco_label} | {M['mujoco']:.1f} ± {fmt(S['mujoco'], 1)} | 1 | – | – |")
+    for key, label in ((ours, ours_label), ("mujoco_perturbed", f"MuJoCo, qpos + {shift:g} (noise floor)")):
+        side = "perturbed" if key == "mujoco_perturbed" else key
+        w = W[f"{side}_vs_mujoco"]
+        print(f"| {label} | {M[key]:.1f} ± {fmt(S[key], 1)} | {fmt(Q[f'{side}_over_mujoco'], 3)} "
+              f"| {fmt(w['t'], 3)} | {fmt(w['df'], 1)} |")
+
+
 def print_run(r, shift):
     name = os.path.basename(os.path.normpath(r["run"]))
     R, L = r["returns"], r["lengths"]
@@ -223,16 +237,7 @@ def print_run(r, shift):
         o, t, p = R["ours"][i], R["mujoco"][i], R["mujoco_perturbed"][i]
         print(f"| {k} | {o:.1f} | {L['ours'][i]} | {t:.1f} | {L['mujoco'][i]} | {p:.1f} | {L['mujoco_perturbed'][i]} "
               f"| {fmt(o / t if t else float('nan'), 3)} | {fmt(p / t if t else float('nan'), 3)} |")
-    M, S, W, Q = r["mean"], r["se"], r["welch"], r["ratio_of_means"]
-    print(f"\n| | mean return ± SE | ratio of means to MuJoCo | Welch t vs MuJoCo | Welch df |")
-    print("| --- | ---: | ---: | ---: | ---: |")
-    print(f"| MuJoCo | {M['mujoco']:.1f} ± {fmt(S['mujoco'], 1)} | 1 | – | – |")
-    w = W["ours_vs_mujoco"]
-    print(f"| ours (d2pc sim) | {M['ours']:.1f} ± {fmt(S['ours'], 1)} | {fmt(Q['ours_over_mujoco'], 3)} "
-          f"| {fmt(w['t'], 3)} | {fmt(w['df'], 1)} |")
-    w = W["perturbed_vs_mujoco"]
-    print(f"| MuJoCo, qpos + {shift:g} (noise floor) | {M['mujoco_perturbed']:.1f} ± {fmt(S['mujoco_perturbed'], 1)} "
-          f"| {fmt(Q['perturbed_over_mujoco'], 3)} | {fmt(w['t'], 3)} | {fmt(w['df'], 1)} |")
+    print_statistics(r, shift, "ours", "ours (d2pc sim)", "MuJoCo")
     v = r["verdict"]
     print(f"\nVerdict: {name} {v['text']}: |mean_ours − mean_MuJoCo| = {v['abs_diff_ours']:.1f} "
           f"{'≤' if v['same'] else '>'} max(|mean_perturbed − mean_MuJoCo| = {v['abs_diff_perturbed']:.1f}, "

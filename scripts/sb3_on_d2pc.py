@@ -52,7 +52,7 @@ import torch
 from stable_baselines3 import SAC
 
 import d2pc
-from compare_in_mujoco import RULE, finite, mean_se, sha256, welch
+from compare_in_mujoco import RULE, finite, mean_se, print_statistics, sha256, welch
 
 CHECKPOINTS = (0, 1, 10, 50, 100, 200)  # steps at which the observation difference is printed
 THRESHOLDS = (1e-9, 1e-6, 1e-3)
@@ -173,16 +173,8 @@ def print_episodes(result, shift):
 
 def print_summary(result, shift):
     """The statistics table, the horizons' medians and the verdict."""
-    M, S, W, Q, v = result["mean"], result["se"], result["welch"], result["ratio_of_means"], result["verdict"]
-    print("\n| | mean return ± SE | ratio of means to MuJoCo | Welch t vs MuJoCo | Welch df |")
-    print("| --- | ---: | ---: | ---: | ---: |")
-    print(f"| MuJoCo `Hopper-v5` | {M['mujoco']:.1f} ± {fmt(S['mujoco'])} | 1 | – | – |")
-    w = W["d2pc_vs_mujoco"]
-    print(f"| d2pc `d2pc/Hopper-v5` | {M['d2pc']:.1f} ± {fmt(S['d2pc'])} | {fmt(Q['d2pc_over_mujoco'], 3)} "
-          f"| {fmt(w['t'], 3)} | {fmt(w['df'])} |")
-    w = W["perturbed_vs_mujoco"]
-    print(f"| MuJoCo, qpos + {shift:g} (noise floor) | {M['mujoco_perturbed']:.1f} ± {fmt(S['mujoco_perturbed'])} "
-          f"| {fmt(Q['perturbed_over_mujoco'], 3)} | {fmt(w['t'], 3)} | {fmt(w['df'])} |")
+    v = result["verdict"]
+    print_statistics(result, shift, "d2pc", "d2pc `d2pc/Hopper-v5`", "MuJoCo `Hopper-v5`")
     for who in ("d2pc", "mujoco_perturbed"):
         med = [int(np.median([r["apart"][who]["horizon"][f"{t:g}"] for r in result["episodes"]])) for t in THRESHOLDS]
         print(f"\nMedian horizon against MuJoCo, {who}, at {' / '.join(f'{t:g}' for t in THRESHOLDS)}: "
