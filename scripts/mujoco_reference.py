@@ -25,7 +25,8 @@ For each of the six tasks, writes `tests/golden/<task>.json` with
   * for the native physics backend: MuJoCo's constants `body_invweight0` and `dof_invweight0`, and
     at every recorded state (fresh data, the state and its warm start set, ctrl = the action,
     `mj_forward` + `mj_rnePostConstraint`) the contacts (geom pair, dist, pos, frame, includemargin, dim), the
-    number of constraint rows by type, qacc, qfrc_bias, qfrc_constraint and cfrc_ext;
+    number of constraint rows by type and the rows themselves (`efc`: kind, dense Jacobian,
+    efc_pos, efc_R, efc_aref, efc_force), qacc, qfrc_bias, qfrc_constraint and cfrc_ext;
   * `episodes`: for reset seeds 0-4 of Gymnasium's v5 task, the reset state and observation, the
     zero-action episode (length, return, with termination) and a random-action rollout (actions
     `default_rng(seed + 1000).uniform`, rounded to 6 significant digits before they are applied;
@@ -177,9 +178,21 @@ def constraints(m, d):
     rows = {"frictionloss": 0, "limit": 0, "contact": 0}
     for t in d.efc_type[: d.nefc]:
         rows[CONSTRAINT_TYPES[int(t)]] += 1
+    if mujoco.mj_isSparse(m):
+        raise RuntimeError("the reference records dense constraint Jacobians; this model's are sparse")
+    n = d.nefc
+    efc = {
+        "kind": [CONSTRAINT_TYPES[int(t)] for t in d.efc_type[:n]],
+        "jac": r(np.asarray(d.efc_J).reshape(-1)[: n * m.nv], 17),
+        "pos": r(d.efc_pos[:n], 17),
+        "r": r(d.efc_R[:n], 17),
+        "aref": r(d.efc_aref[:n], 17),
+        "force": r(d.efc_force[:n], 17),
+    }
     return {
         "contacts": contacts,
         "rows": rows,
+        "efc": efc,
         "qacc": r(d.qacc, 17),
         "qfrc_bias": r(d.qfrc_bias, 17),
         "qfrc_constraint": r(d.qfrc_constraint, 17),

@@ -69,6 +69,20 @@ pub struct GoldenContact {
     pub dim: usize,
 }
 
+/// MuJoCo's constraint rows (`efc_*`), in its order.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GoldenEfc {
+    /// `"frictionloss"`, `"limit"` or `"contact"`.
+    pub kind: Vec<String>,
+    /// The dense Jacobian, `nefc × nv` row-major.
+    pub jac: Vec<f64>,
+    pub pos: Vec<f64>,
+    pub r: Vec<f64>,
+    pub aref: Vec<f64>,
+    pub force: Vec<f64>,
+}
+
 /// Constraint rows by type.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -173,6 +187,7 @@ pub struct GoldenState {
     pub qfrc_actuator: Vec<f64>,
     pub contacts: Vec<GoldenContact>,
     pub rows: GoldenRows,
+    pub efc: GoldenEfc,
     pub qacc: Vec<f64>,
     pub qfrc_bias: Vec<f64>,
     pub qfrc_constraint: Vec<f64>,

@@ -59,6 +59,24 @@ pub struct ContactInfo {
     pub dim: usize,
 }
 
+/// One constraint row of the current state, as MuJoCo's `efc_*` arrays hold it, for tests and
+/// diagnostics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RowInfo<'a> {
+    /// `"frictionloss"`, `"limit"` or `"contact"` (a normal or a pyramid edge).
+    pub kind: &'static str,
+    /// The Jacobian row (`nv` entries; `efc_J`).
+    pub jac: &'a [f64],
+    /// The constraint's position (`efc_pos`: a contact's distance, a limit's distance to its bound).
+    pub pos: f64,
+    /// Regularisation (`efc_R`).
+    pub r: f64,
+    /// Reference acceleration (`efc_aref`).
+    pub aref: f64,
+    /// The solved force (`efc_force`).
+    pub force: f64,
+}
+
 /// Counts of constraint rows by kind.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct RowCounts {
@@ -297,6 +315,23 @@ impl NativeWorld {
         self.d.contacts.iter().map(|c| {
             let pair = &self.m.pairs[c.pair];
             ContactInfo { geom: c.geom, dist: c.dist, pos: c.pos, frame: c.frame, includemargin: pair.margin, dim: pair.condim }
+        })
+    }
+
+    /// The constraint rows of the last forward pass, in MuJoCo's order.
+    pub fn rows(&self) -> impl Iterator<Item = RowInfo<'_>> + '_ {
+        let (rows, nv) = (&self.d.rows, self.m.nv);
+        (0..rows.n).map(move |r| RowInfo {
+            kind: match rows.kind[r] {
+                data::RowKind::FrictionLoss => "frictionloss",
+                data::RowKind::Limit => "limit",
+                data::RowKind::ContactFrictionless | data::RowKind::ContactPyramidal => "contact",
+            },
+            jac: &rows.jac[r * nv..(r + 1) * nv],
+            pos: rows.pos[r],
+            r: rows.r[r],
+            aref: rows.aref[r],
+            force: rows.force[r],
         })
     }
 
