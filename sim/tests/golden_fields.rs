@@ -1,6 +1,6 @@
-//! Every field of the golden data's loaders (`tests/common/mod.rs`) is read by some test file, and
-//! every function of `tests/common/` is called by one. The loaders deny unknown fields, so with
-//! this every key that `scripts/mujoco_reference.py` records is compared by a test. rustc's
+//! Every field of the golden data's loaders (`tests/common/mod.rs`) is read by some test file or by
+//! a helper of `tests/common/`, and every function of `tests/common/` is called by a test file.
+//! The loaders deny unknown fields, so with this every key that `scripts/mujoco_reference.py` records is compared by a test. rustc's
 //! dead-code lint cannot tell: it judges one test binary at a time, and each reads its own share of
 //! the shared module (which the test files therefore declare with `#[allow(dead_code)]`).
 //!
@@ -13,6 +13,15 @@ use std::path::Path;
 
 fn read(path: &Path) -> String {
     fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// Whether one of `texts` reads `.field` (not a method of the same name, nor a longer name).
+fn reads(texts: &[String], field: &str) -> bool {
+    let pattern = format!(".{field}");
+    texts.iter().any(|text| {
+        text.match_indices(&pattern)
+            .any(|(i, _)| !text[i + pattern.len()..].starts_with(|c: char| c.is_alphanumeric() || c == '_' || c == '('))
+    })
 }
 
 #[test]
@@ -40,14 +49,15 @@ fn every_loaded_field_is_read_by_a_test() {
         }
     }
     assert!(fields.len() > 50 && functions.len() > 5, "the loaders were not parsed: {fields:?} {functions:?}");
-    let is_read = |field: &str| {
-        let pattern = format!(".{field}");
-        tests.iter().any(|text| {
-            text.match_indices(&pattern)
-                .any(|(i, _)| !text[i + pattern.len()..].starts_with(|c: char| c.is_alphanumeric() || c == '_' || c == '('))
+    // A field read by a shared helper counts too: every helper is called by a test (checked below).
+    let helpers: Vec<String> = ["common/mod.rs", "common/envs.rs"].iter().map(|f| read(&dir.join(f))).collect();
+    let unread: Vec<&String> = fields
+        .iter()
+        .filter(|f| {
+            let field = f.split_once('.').unwrap().1;
+            !reads(&tests, field) && !reads(&helpers, field)
         })
-    };
-    let unread: Vec<&String> = fields.iter().filter(|f| !is_read(f.split_once('.').unwrap().1)).collect();
+        .collect();
     let uncalled: Vec<&String> = functions.iter().filter(|f| !tests.iter().any(|text| text.contains(&format!("{f}(")))).collect();
     println!("{} loaded fields and {} functions of tests/common/, each used by a test file", fields.len(), functions.len());
     assert!(unread.is_empty(), "loaded but read by no test: {unread:?} (compare them in a test, or drop them from the loader)");

@@ -3,7 +3,7 @@
 //! the distance where it starts to act), the contacts equal MuJoCo's: the same count, and per geom
 //! pair the same distances, positions and frames to 1e-12 (measured: 4e-15 at worst); the
 //! constraint rows are MuJoCo's, row by row in its order: the same kinds, and the Jacobian,
-//! `efc_pos`, `efc_R`, `efc_aref` and `efc_force` within [`ROW_TOL`] (the joint-space forces they
+//! `efc_pos`, `efc_R`, `efc_aref` and `efc_force` within `ROW_TOL` (`tests/common`; the joint-space forces they
 //! give are `tests/native_forces.rs`); and the Newton solver, started from MuJoCo's warm start, converges
 //! in a few iterations, as does every warm-started solve of the control step that follows. A
 //! model that asks for PGS (Humanoid) runs MuJoCo's PGS, which may stop at its iteration cap by
@@ -29,32 +29,6 @@ const GRAZING: f64 = 1e-9;
 
 fn gap(a: &[f64], b: &[f64]) -> f64 {
     max_abs_diff(a, b)
-}
-
-/// The rows' quantities compared with MuJoCo's `efc_*`, each as `max |ours − MuJoCo| / (1 + max
-/// |MuJoCo|)` over a state's rows.
-const ROW_QUANTITIES: [&str; 5] = ["Jacobian", "efc_pos", "efc_R", "efc_aref", "efc_force"];
-/// Their guards, 10–100 times the worst measured over the six tasks (Jacobian 2.1e-15, `efc_pos`
-/// 1.1e-15, Ant and Humanoid; `efc_R` 7.9e-13, `efc_aref` 2.1e-13 and `efc_force` 8.4e-13,
-/// HalfCheetah and Humanoid).
-const ROW_TOL: [f64; 5] = [1e-13, 1e-13, 1e-11, 1e-11, 1e-11];
-
-/// Our rows against MuJoCo's at one state, in MuJoCo's order: the same kinds, then the errors of
-/// [`ROW_QUANTITIES`].
-fn row_errors(world: &NativeWorld, s: &GoldenState, at: &str) -> [f64; 5] {
-    let ours: Vec<_> = world.rows().collect();
-    let kinds: Vec<&str> = ours.iter().map(|r| r.kind).collect();
-    assert_eq!(kinds, s.efc.kind, "{at}: the rows' kinds, in order");
-    let scaled = |ours: &[f64], theirs: &[f64]| gap(ours, theirs) / (1.0 + theirs.iter().fold(0.0f64, |a, x| a.max(x.abs())));
-    let column = |f: fn(&sim::physics::native::RowInfo) -> f64| ours.iter().map(f).collect::<Vec<f64>>();
-    let jac: Vec<f64> = ours.iter().flat_map(|r| r.jac.iter().copied()).collect();
-    [
-        scaled(&jac, &s.efc.jac),
-        scaled(&column(|r| r.pos), &s.efc.pos),
-        scaled(&column(|r| r.r), &s.efc.r),
-        scaled(&column(|r| r.aref), &s.efc.aref),
-        scaled(&column(|r| r.force), &s.efc.force),
-    ]
 }
 
 fn check(task: TaskId) {

@@ -3,7 +3,7 @@
 //! and by PGS (`tests/golden/models/hopper_frictionloss{,_pgs}.*` and
 //! `tests/golden/hopper_frictionloss{,_pgs}.json`, written by `models/mjcf2urdf.py` and
 //! `scripts/mujoco_reference.py`). At each recorded state the
-//! constraint rows by type and `qacc`, `qfrc_bias`, `qfrc_constraint` and `cfrc_ext` equal
+//! constraint rows, row by row (`row_errors` of `tests/common`), and `qacc`, `qfrc_bias`, `qfrc_constraint` and `cfrc_ext` equal
 //! MuJoCo's (`max |ours − MuJoCo| / (1 + max |MuJoCo|)`: `qacc` within 1e-12, the others within
 //! `TOL`; `cfrc_ext` as in `tests/native_forces.rs`), and one control step lands on MuJoCo's
 //! velocities (median `e` ≤ 1e-13, every state ≤ 1e-12) and positions (`TOL`), with some dofs slipping
@@ -48,12 +48,17 @@ fn check(variant: &str) {
     // Worst errors of qfrc_bias, qfrc_constraint, cfrc_ext and the new qpos.
     let mut worst_of = [0.0f64; 4];
     let mut with_contact_forces = 0;
+    let mut worst_rows = [0.0f64; ROW_QUANTITIES.len()];
     for s in &g.states {
         let at = format!("seed {} t {}", s.seed, s.t);
         world.set_ctrl(&s.action);
         world.set_state(&s.qpos, &s.qvel, Some(&s.qacc_warmstart));
         let rows = world.row_counts();
         assert_eq!((rows.frictionloss, rows.limit, rows.contact), (s.rows.frictionloss, s.rows.limit, s.rows.contact), "{at}: rows");
+        let row_e = row_errors(&world, s, &at);
+        for (w, x) in worst_rows.iter_mut().zip(row_e) {
+            *w = w.max(x);
+        }
         with_friction += (rows.frictionloss > 0) as usize;
         slipping += rows.frictionloss_at_bound;
         stuck += rows.frictionloss - rows.frictionloss_at_bound;
@@ -93,6 +98,11 @@ fn check(variant: &str) {
         worst_of[2],
         worst_of[3]
     );
+    let named: Vec<String> = ROW_QUANTITIES.iter().zip(worst_rows).map(|(q, w)| format!("{q} {w:.1e}")).collect();
+    println!("{variant}: constraint rows against MuJoCo's, worst: {}", named.join(", "));
+    for ((q, w), tol) in ROW_QUANTITIES.iter().zip(worst_rows).zip(ROW_TOL) {
+        assert!(w <= tol, "{variant}: the rows' {q} differ from MuJoCo's by {w:.1e}, above {tol:.0e}");
+    }
     assert_eq!(with_friction, g.states.len(), "every state has friction-loss rows");
     assert!(slipping > 0 && stuck > 0, "{slipping} friction rows slipping, {stuck} stuck: both zones are exercised");
     assert!(worst_qacc <= 1e-12, "qacc differs by {worst_qacc:.1e}");

@@ -8,6 +8,8 @@
 pub mod envs;
 
 use serde::Deserialize;
+use sim::physics::native::RowInfo;
+use sim::physics::NativeWorld;
 use sim::TaskId;
 
 /// One task's golden file.
@@ -307,4 +309,30 @@ pub fn euler_step_at(stepped: &mut sim::physics::NativeWorld, world: &sim::physi
     stepped.step().unwrap_or_else(|e| panic!("{at}: {e}"));
     assert_eq!(stepped.forward_state(), (s.qpos.as_slice(), s.qvel.as_slice()), "{at}: the Euler step's forward pass is not at the state");
     assert_eq!(stepped.qacc(), world.qacc(), "{at}: the Euler step's forward pass differs from set_state's");
+}
+
+/// The rows' quantities compared with MuJoCo's `efc_*`, each as `max |ours − MuJoCo| / (1 + max
+/// |MuJoCo|)` over a state's rows.
+pub const ROW_QUANTITIES: [&str; 5] = ["Jacobian", "efc_pos", "efc_R", "efc_aref", "efc_force"];
+/// Their guards, 10–100 times the worst measured over the six tasks and the friction-loss variants (Jacobian 2.1e-15, `efc_pos`
+/// 1.1e-15, Ant and Humanoid; `efc_R` 7.9e-13, `efc_aref` 2.1e-13 and `efc_force` 8.4e-13,
+/// HalfCheetah and Humanoid).
+pub const ROW_TOL: [f64; 5] = [1e-13, 1e-13, 1e-11, 1e-11, 1e-11];
+
+/// Our rows against MuJoCo's at one state, in MuJoCo's order: the same kinds, then the errors of
+/// [`ROW_QUANTITIES`].
+pub fn row_errors(world: &NativeWorld, s: &GoldenState, at: &str) -> [f64; 5] {
+    let ours: Vec<_> = world.rows().collect();
+    let kinds: Vec<&str> = ours.iter().map(|r| r.kind).collect();
+    assert_eq!(kinds, s.efc.kind, "{at}: the rows' kinds, in order");
+    let scaled = |ours: &[f64], theirs: &[f64]| max_abs_diff(ours, theirs) / (1.0 + theirs.iter().fold(0.0f64, |a, x| a.max(x.abs())));
+    let column = |f: fn(&RowInfo) -> f64| ours.iter().map(f).collect::<Vec<f64>>();
+    let jac: Vec<f64> = ours.iter().flat_map(|r| r.jac.iter().copied()).collect();
+    [
+        scaled(&jac, &s.efc.jac),
+        scaled(&column(|r| r.pos), &s.efc.pos),
+        scaled(&column(|r| r.r), &s.efc.r),
+        scaled(&column(|r| r.aref), &s.efc.aref),
+        scaled(&column(|r| r.force), &s.efc.force),
+    ]
 }
