@@ -42,6 +42,19 @@ fn expf_ns() -> f64 {
     start.elapsed().as_secs_f64() * 1e3
 }
 
+/// The trained Ant critic of `learn/tests/data` with its 64 recorded states and actions.
+fn trained_ant_critic() -> (Mlp<f32>, Vec<f32>, Vec<f32>, usize) {
+    let (s_dim, m, batch) = (105, 8, 64);
+    let mut critic = Mlp::<f32>::zeros(&[s_dim + m, 256, 256, 1], Activation::Relu, Activation::Identity);
+    let (mut states, mut actions) = (vec![0.0f32; batch * s_dim], vec![0.0f32; batch * m]);
+    let mut targets = critic.tensors_mut("q1");
+    targets.push(("states".into(), vec![batch, s_dim], &mut states));
+    targets.push(("actions".into(), vec![batch, m], &mut actions));
+    let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/learn/tests/data/ant_sac_q1.safetensors"));
+    learn::tensor_io::load_tensors(path, &mut targets).expect("the trained critic's file");
+    (critic, states, actions, batch)
+}
+
 fn random(n: usize, rng: &mut impl Rng) -> Vec<f32> {
     (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect()
 }
@@ -98,13 +111,17 @@ fn main() {
         }
     }
 
-    println!("\n| decomposed critic (B = 256, N = 20) | plain ms | fast ms | speed-up | fast, plain-equivalent GFLOP/s |");
+    println!("\n| decomposed critic (B = 256, N = 20; the trained critic B = 64) | plain ms | fast ms | speed-up | fast, plain-equivalent GFLOP/s |");
     println!("| --- | ---: | ---: | ---: | ---: |");
-    for (task, s_dim, m) in [("Hopper", 11usize, 3usize), ("Walker2d", 17, 6), ("Humanoid", 348, 17)] {
+    let trained = trained_ant_critic();
+    for (task, s_dim, m) in [("Hopper", 11usize, 3usize), ("Walker2d", 17, 6), ("Humanoid", 348, 17), ("Ant, trained", 105, 8)] {
         let n = 20;
-        let critic = Mlp::<f32>::new(&[s_dim + m, 256, 256, 1], Activation::Relu, Activation::Identity, &mut rng);
-        let states = random(s_dim * batch, &mut rng);
-        let actions = random(m * batch, &mut rng);
+        let (critic, states, actions, batch) = if task == "Ant, trained" {
+            trained.clone()
+        } else {
+            let critic = Mlp::<f32>::new(&[s_dim + m, 256, 256, 1], Activation::Relu, Activation::Identity, &mut rng);
+            (critic, random(s_dim * batch, &mut rng), random(m * batch, &mut rng), batch)
+        };
         let bins: Vec<f32> = (0..n).map(|k| -1.0 + (2 * k + 1) as f32 / n as f32).collect();
         let sv = MatRef::from_column_major_slice(&states, s_dim, batch);
         let av = MatRef::from_column_major_slice(&actions, m, batch);
