@@ -9,6 +9,8 @@
 //! - [`task`]: [`Task`](task::Task), one environment, for `d2pc.envs`.
 //! - [`vector`]: [`VectorTask`](vector::VectorTask), `N` environments stepped in Rust threads
 //!   with the GIL released, for `d2pc.vector`.
+//! - [`step_pool`]: [`StepPool`](step_pool::StepPool), the vector environment's persistent
+//!   stepping threads, the caller's among them.
 //! - [`error`]: `sim`'s errors as Python exceptions.
 //!
 //! # Differences from Gymnasium
@@ -19,6 +21,7 @@ mod core;
 mod error;
 mod info;
 mod options;
+mod step_pool;
 mod task;
 mod vector;
 

@@ -13,11 +13,11 @@
 use crate::core::TaskCore;
 use crate::error::to_py;
 use crate::info::batch_dict;
+use crate::step_pool::StepPool;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use rayon::prelude::*;
 use sim::numpy_random::{NumpyGenerator, Pcg64, SeedSequence};
 use sim::physics::Physics;
 use sim::{Info, TaskSpec};
@@ -84,8 +84,8 @@ pub(crate) struct VectorTask {
 /// The batch behind the lock.
 struct Batch {
     slots: Vec<Slot>,
-    /// `None`: step on the calling thread.
-    pool: Option<rayon::ThreadPool>,
+    /// The threads besides the caller's; `None`: step on the calling thread alone.
+    pool: Option<StepPool<Block>>,
     max_episode_steps: Option<usize>,
     autoreset: Autoreset,
     obs_dim: usize,
@@ -108,37 +108,99 @@ fn generator(words: &[u32]) -> NumpyGenerator {
     NumpyGenerator::new(Pcg64::new(&SeedSequence::from_words(words)))
 }
 
+/// A contiguous block of environments, stepped by one thread: their slots, actions and limit
+/// in, their observations, outcomes and errors out.
+#[derive(Default)]
+struct Block {
+    slots: Vec<Slot>,
+    actions: Vec<f64>,
+    action_dim: usize,
+    obs_dim: usize,
+    max_episode_steps: Option<usize>,
+    obs: Vec<f64>,
+    outcomes: Vec<Outcome>,
+    errors: Vec<Option<String>>,
+}
+
+impl Block {
+    /// Steps the block's environments into its own buffers.
+    fn step(&mut self) {
+        let (a, d, limit) = (self.action_dim, self.obs_dim, self.max_episode_steps);
+        step_slots(&mut self.slots, &self.actions, a, &mut self.obs, d, limit, &mut self.outcomes, &mut self.errors);
+    }
+}
+
+/// Steps `slots` with their rows of `actions` (`a` wide), writing their rows of `obs` (`d` wide),
+/// their outcomes and their errors.
+#[allow(clippy::too_many_arguments)] // the block's inputs and its three outputs
+fn step_slots(
+    slots: &mut [Slot],
+    actions: &[f64],
+    a: usize,
+    obs: &mut [f64],
+    d: usize,
+    limit: Option<usize>,
+    outcomes: &mut [Outcome],
+    errors: &mut [Option<String>],
+) {
+    let work = slots.iter_mut().zip(actions.chunks(a)).zip(obs.chunks_mut(d)).zip(outcomes).zip(errors);
+    for ((((slot, action), obs), outcome), error) in work {
+        match slot.advance(action, obs, limit) {
+            Ok(o) => *outcome = o,
+            Err(e) => *error = Some(e.to_string()),
+        }
+    }
+}
+
 impl Batch {
-    /// Steps every environment, `threads` at a time, writing observations into `obs`.
+    /// Steps every environment, in contiguous blocks, one per thread (the caller's the first),
+    /// writing observations into `obs`.
     fn step_all(&mut self, actions: &[f64], obs: &mut [f64]) -> (Vec<Outcome>, Option<String>) {
         let n = self.slots.len();
         let (a, d, limit) = (self.action_dim, self.obs_dim, self.max_episode_steps);
         let mut outcomes = vec![Outcome::default(); n];
         let mut errors: Vec<Option<String>> = vec![None; n];
-        let run = |slot: &mut Slot, action: &[f64], obs: &mut [f64], outcome: &mut Outcome, error: &mut Option<String>| match slot
-            .advance(action, obs, limit)
-        {
-            Ok(o) => *outcome = o,
-            Err(e) => *error = Some(e.to_string()),
-        };
-        let work = self.slots.iter_mut().zip(actions.chunks(a)).zip(obs.chunks_mut(d)).zip(outcomes.iter_mut()).zip(errors.iter_mut());
-        match &self.pool {
-            None => work.for_each(|((((slot, action), obs), outcome), error)| run(slot, action, obs, outcome, error)),
+        match &mut self.pool {
+            None => step_slots(&mut self.slots, actions, a, obs, d, limit, &mut outcomes, &mut errors),
             Some(pool) => {
-                // Contiguous blocks of environments, one per thread.
-                let block = n.div_ceil(pool.current_num_threads());
-                let slots = self.slots.par_chunks_mut(block);
-                let work = slots
-                    .zip(actions.par_chunks(block * a))
-                    .zip(obs.par_chunks_mut(block * d))
-                    .zip(outcomes.par_chunks_mut(block))
-                    .zip(errors.par_chunks_mut(block));
-                pool.install(|| {
-                    work.for_each(|((((slots, actions), obs), outcomes), errors)| {
-                        let block = slots.iter_mut().zip(actions.chunks(a)).zip(obs.chunks_mut(d)).zip(outcomes).zip(errors);
-                        block.for_each(|((((slot, action), obs), outcome), error)| run(slot, action, obs, outcome, error));
-                    })
-                });
+                let block = n.div_ceil(pool.threads());
+                let mut mine = std::mem::take(&mut self.slots);
+                let mut theirs = mine.split_off(block.min(n));
+                let mut returned = Vec::with_capacity(theirs.len());
+                let (own_obs, mut rest_obs) = obs.split_at_mut(block.min(n) * d);
+                let (own_outcomes, mut rest_outcomes) = outcomes.split_at_mut(block.min(n));
+                let (own_errors, mut rest_errors) = errors.split_at_mut(block.min(n));
+                let mut next_action = block.min(n) * a;
+                let load = |work: &mut Block| {
+                    let count = block.min(theirs.len());
+                    work.slots.extend(theirs.drain(..count));
+                    work.actions.clear();
+                    work.actions.extend_from_slice(&actions[next_action..next_action + count * a]);
+                    next_action += count * a;
+                    (work.action_dim, work.obs_dim, work.max_episode_steps) = (a, d, limit);
+                    work.obs.resize(count * d, 0.0);
+                    work.outcomes.clear();
+                    work.outcomes.resize(count, Outcome::default());
+                    work.errors.clear();
+                    work.errors.resize(count, None);
+                };
+                let own = || step_slots(&mut mine, &actions[..block.min(n) * a], a, own_obs, d, limit, own_outcomes, own_errors);
+                let unload = |work: &mut Block| {
+                    let count = work.slots.len();
+                    let (obs, o) = std::mem::take(&mut rest_obs).split_at_mut(count * d);
+                    obs.copy_from_slice(&work.obs);
+                    let (outcomes, u) = std::mem::take(&mut rest_outcomes).split_at_mut(count);
+                    outcomes.copy_from_slice(&work.outcomes);
+                    let (errors, e) = std::mem::take(&mut rest_errors).split_at_mut(count);
+                    for (to, from) in errors.iter_mut().zip(&mut work.errors) {
+                        *to = from.take();
+                    }
+                    (rest_obs, rest_outcomes, rest_errors) = (o, u, e);
+                    returned.append(&mut work.slots);
+                };
+                pool.run(load, own, unload);
+                mine.append(&mut returned);
+                self.slots = mine;
             }
         }
         let error = errors.into_iter().enumerate().find_map(|(i, e)| e.map(|e| format!("environment {i}: {e}")));
@@ -178,7 +240,7 @@ impl VectorTask {
             .map(|_| Ok(Slot { core: TaskCore::new(spec, physics, options)?, rng: None, elapsed: 0, ended: false, info: Info::new() }))
             .collect::<PyResult<Vec<_>>>()?;
         let pool = (threads > 1)
-            .then(|| rayon::ThreadPoolBuilder::new().num_threads(threads).build())
+            .then(|| StepPool::new(threads - 1, Block::step))
             .transpose()
             .map_err(|e| PyRuntimeError::new_err(format!("cannot start {threads} threads: {e}")))?;
         let env = slots[0].core.env();
