@@ -32,14 +32,17 @@ struct WorkerScratch<T: Real> {
     a: Vec<T>,
     b: Vec<T>,
     u: Vec<T>,
-    /// The sweep's `u` and `g` at `δ = 0`, padded to whole register blocks.
-    cur: Vec<T>,
-    /// A side's `δ` per step, and per bin the partial sums of the last layer.
+    /// The sweep's `u` and `g` at `δ = 0`, in lane blocks (`u`'s, then `g`'s).
+    cur: Vec<Lanes<T>>,
+    /// A side's `δ` per step; per step its increment of `δ` and its number of events; per bin the
+    /// partial sums of the last layer.
     deltas: Vec<T>,
+    steps: Vec<(T, usize)>,
     dots: Vec<[T; DOT_LANES]>,
-    /// The last layer's weights, and W₂'s columns contiguous.
-    w3: Vec<T>,
-    w2t: Vec<T>,
+    /// The last layer's weights, and W₂'s columns, in lane blocks (column `i`'s pass `p` at
+    /// `i·passes + p`).
+    w3: Vec<Lanes<T>>,
+    w2t: Vec<Lanes<T>>,
     /// Per unit, whether it switches somewhere along a side; the units that do, ascending, their
     /// `z` and `w`, and the first step at which each is in the other state.
     flags: Vec<u8>,
@@ -233,16 +236,19 @@ impl<T: Real> Shared<'_, T> {
         let w2 = c.weight(1); // h2 × h1
         let w3 = c.weight(2); // 1 × h2
 
-        // w₃ and W₂'s columns contiguous (column i at w2t[i·stride..]), zero-padded to whole
-        // register blocks of the sweep.
-        let stride = h2.next_multiple_of(SWEEP_LANES);
+        // w₃ and W₂'s columns in lane blocks, zero-padded to whole passes of the sweep.
+        let passes = h2.div_ceil(SWEEP_LANES);
+        let no_lanes = [[zero; DOT_LANES]; BLOCKS];
         worker.w3.clear();
-        worker.w3.extend((0..stride).map(|k| if k < h2 { w3[(0, k)] } else { zero }));
+        worker.w3.resize(passes, no_lanes);
+        for (k, x) in worker.w3.as_flattened_mut().as_flattened_mut()[..h2].iter_mut().enumerate() {
+            *x = w3[(0, k)];
+        }
         worker.w2t.clear();
-        worker.w2t.resize(h1 * stride, zero);
-        for i in 0..h1 {
-            for k in 0..h2 {
-                worker.w2t[i * stride + k] = w2[(k, i)];
+        worker.w2t.resize(h1 * passes, no_lanes);
+        for (i, column) in worker.w2t.chunks_exact_mut(passes).enumerate() {
+            for (k, x) in column.as_flattened_mut().as_flattened_mut()[..h2].iter_mut().enumerate() {
+                *x = w2[(k, i)];
             }
         }
         let states_per_chunk = (SWEEP_CHUNK_COLUMNS / (1 + m_dim)).max(1);
@@ -326,30 +332,31 @@ impl<T: Real> Shared<'_, T> {
         worker.deltas.clear();
         worker.deltas.extend((0..steps).map(|t| self.bins[bin(t)] - am));
         switch_events(z, w, worker);
-        // u (with b₂) and g at δ = 0, padded with zeros to whole register blocks, as are W₂'s
-        // columns and w₃: the padding lanes add relu(0)·0.
+        // u (with b₂) and g at δ = 0, padded with zeros to whole passes, as are W₂'s columns
+        // and w₃: the padding lanes add relu(0)·0.
         let zero = T::zero_impl();
-        let stride = h2.next_multiple_of(SWEEP_LANES);
+        let passes = h2.div_ceil(SWEEP_LANES);
         worker.cur.clear();
-        worker.cur.resize(2 * stride, zero);
-        let (u0, g0) = worker.cur.split_at_mut(stride);
-        for (k, (&uk, &bk)) in worker.u[u_col * h2..(u_col + 1) * h2].iter().zip(c.bias(1)).enumerate() {
-            u0[k] = uk + bk;
+        worker.cur.resize(2 * passes, [[zero; DOT_LANES]; BLOCKS]);
+        let (u0, g0) = worker.cur.split_at_mut(passes);
+        let (u0, g0) = (u0.as_flattened_mut().as_flattened_mut(), g0.as_flattened_mut().as_flattened_mut());
+        for ((x, &u), &b) in u0.iter_mut().zip(&worker.u[u_col * h2..(u_col + 1) * h2]).zip(c.bias(1)) {
+            *x = u + b;
         }
         g0[..h2].copy_from_slice(&worker.u[g_col * h2..(g_col + 1) * h2]);
+        // Per step, its increment of δ (from the previous step's δ, the first from 0) and events.
+        worker.steps.clear();
+        let mut previous = zero;
+        for (t, &d) in worker.deltas.iter().enumerate() {
+            worker.steps.push((d - previous, worker.bin_starts[t + 1] - worker.bin_starts[t]));
+            previous = d;
+        }
         worker.dots.clear();
         worker.dots.resize(steps, [zero; DOT_LANES]);
-        let side = Side {
-            deltas: &worker.deltas,
-            bin_starts: &worker.bin_starts,
-            units: &worker.events,
-            changes: &worker.changes,
-            w2t: &worker.w2t,
-            w3: &worker.w3,
-            stride,
-        };
-        for at in (0..stride).step_by(SWEEP_LANES) {
-            side.sweep_lanes::<FUSED>(at, u0, g0, &mut worker.dots);
+        let side = Side { steps: &worker.steps, units: &worker.events, changes: &worker.changes, w2t: &worker.w2t, w3: &worker.w3, passes };
+        let (u0, g0) = worker.cur.split_at(passes);
+        for p in 0..passes {
+            side.sweep_lanes::<FUSED>(p, u0[p], g0[p], &mut worker.dots);
         }
         let b3 = c.bias(2)[0];
         for (t, dot) in worker.dots.iter().enumerate() {
@@ -491,43 +498,39 @@ fn switch_events<T: Real>(z: &[T], w: &[T], worker: &mut WorkerScratch<T>) {
     }
 }
 
+/// Blocks of eight lanes that one pass of the sweep keeps in registers.
+const BLOCKS: usize = SWEEP_LANES / DOT_LANES;
+
+/// [`SWEEP_LANES`] lanes of a vector, as the sweep's registers hold them.
+type Lanes<T> = [[T; DOT_LANES]; BLOCKS];
+
 /// What one side of a sweep reads while it walks its bins.
 struct Side<'a, T: Real> {
-    deltas: &'a [T],
-    bin_starts: &'a [usize],
+    steps: &'a [(T, usize)],
     units: &'a [usize],
     changes: &'a [[T; 2]],
-    w2t: &'a [T],
-    w3: &'a [T],
-    stride: usize,
+    w2t: &'a [Lanes<T>],
+    w3: &'a [Lanes<T>],
+    passes: usize,
 }
 
 impl<T: Real> Side<'_, T> {
-    /// Lanes `at..at + SWEEP_LANES` of `u` and `g` through every step, held in registers (eight
-    /// lanes to a block); adds each step's `relu(u)·w₃` over those lanes to its partial sums.
+    /// Pass `p`'s lanes of `u` and `g` through every step, held in registers; adds each step's
+    /// `relu(u)·w₃` over those lanes to its partial sums.
     #[inline(always)]
-    fn sweep_lanes<const FUSED: bool>(&self, at: usize, u0: &[T], g0: &[T], dots: &mut [[T; DOT_LANES]]) {
-        const BLOCKS: usize = SWEEP_LANES / DOT_LANES;
+    fn sweep_lanes<const FUSED: bool>(&self, p: usize, mut u: Lanes<T>, mut g: Lanes<T>, dots: &mut [[T; DOT_LANES]]) {
         let mul_add = |a: T, b: T, c: T| if FUSED { a.fused_mul_add(b, c) } else { a * b + c };
         let zero = T::zero_impl();
-        let block = |v: &[T]| -> [[T; DOT_LANES]; BLOCKS] {
-            let v = &v[at..at + SWEEP_LANES];
-            std::array::from_fn(|k| v[k * DOT_LANES..(k + 1) * DOT_LANES].try_into().expect("a block of lanes"))
-        };
-        let (mut u, mut g, w3) = (block(u0), block(g0), block(self.w3));
-        let mut previous = zero;
-        for (t, dot) in dots.iter_mut().enumerate() {
-            let d = self.deltas[t];
-            let step = d - previous;
-            previous = d;
+        let w3 = self.w3[p];
+        let mut events = self.units.iter().zip(self.changes);
+        for (&(step, count), dot) in self.steps.iter().zip(dots) {
             for k in 0..BLOCKS {
                 for q in 0..DOT_LANES {
                     u[k][q] = mul_add(step, g[k][q], u[k][q]);
                 }
             }
-            let events = self.bin_starts[t]..self.bin_starts[t + 1];
-            for (&unit, &[correction, sign]) in self.units[events.clone()].iter().zip(&self.changes[events]) {
-                let col = block(&self.w2t[unit * self.stride..]);
+            for (&unit, &[correction, sign]) in events.by_ref().take(count) {
+                let col = &self.w2t[unit * self.passes + p];
                 for k in 0..BLOCKS {
                     for q in 0..DOT_LANES {
                         u[k][q] = mul_add(col[k][q], correction, u[k][q]);
