@@ -239,6 +239,8 @@ impl VectorTask {
         let slots = (0..num_envs)
             .map(|_| Ok(Slot { core: TaskCore::new(spec, physics, options)?, rng: None, elapsed: 0, ended: false, info: Info::new() }))
             .collect::<PyResult<Vec<_>>>()?;
+        // More threads than environments would only poll for nothing.
+        let threads = threads.min(num_envs);
         let pool = (threads > 1)
             .then(|| StepPool::new(threads - 1, Block::step))
             .transpose()

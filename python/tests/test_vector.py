@@ -52,8 +52,8 @@ def run_both(gym_id, num_envs, threads, steps, seed=0, **kwargs):
     return ended
 
 
-# 7 threads for 5 environments: blocks of one, and two threads with none.
-@pytest.mark.parametrize("threads", [1, 3, 7])
+# 4 threads for 5 environments: blocks of 2, 2, 1 and none.
+@pytest.mark.parametrize("threads", [1, 3, 4])
 def test_hopper_steps_as_sync_vector_env_through_terminations_and_time_limits(threads):
     ended = run_both("Hopper-v5", num_envs=5, threads=threads, steps=150, max_episode_steps=40)
     assert ended >= 10  # autoresets after both terminations and truncations were compared
