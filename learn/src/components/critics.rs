@@ -66,16 +66,15 @@ impl Critics {
         let each = threads / count;
         let inner = if each >= 2 { Par::rayon(each) } else { Par::Seq };
         let work = &work;
-        let mut pairs: Vec<_> = pairs.collect();
-        let (last_net, last_scratch) = pairs.pop().expect("at least two critics");
-        std::thread::scope(|scope| {
-            // The last critic runs on this thread; the others on threads of their own.
-            let handles: Vec<_> = pairs.into_iter().map(|(net, scratch)| scope.spawn(move || work(net, scratch, input, inner))).collect();
-            let last = work(last_net, last_scratch, input, inner);
-            let mut results: Vec<R> = handles.into_iter().map(|h| h.join().expect("a critic thread panicked")).collect();
-            results.push(last);
-            results
-        })
+        let mut results: Vec<Option<R>> = (0..count).map(|_| None).collect();
+        // On the threads of rayon's pool (which faer's products use too), so that no thread is
+        // started per call.
+        rayon::scope(|scope| {
+            for ((net, scratch), result) in pairs.zip(results.iter_mut()) {
+                scope.spawn(move |_| *result = Some(work(net, scratch, input, inner)));
+            }
+        });
+        results.into_iter().map(|r| r.expect("every critic ran")).collect()
     }
 
     /// Number of critics.

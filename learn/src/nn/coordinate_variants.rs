@@ -146,14 +146,15 @@ pub fn critic_on_coordinate_variants<T: Real>(
         shared.eval_states(0..batch, out, &mut scratch.workers[0]);
     } else {
         let per_thread = batch.div_ceil(threads);
-        std::thread::scope(|scope| {
+        // On rayon's pool, whose threads persist between calls.
+        rayon::scope(|scope| {
             let mut rest = out;
             for (t, worker) in scratch.workers.iter_mut().enumerate() {
                 let range = (t * per_thread).min(batch)..((t + 1) * per_thread).min(batch);
                 let (mine, tail) = rest.split_at_mut(range.len() * per_state);
                 rest = tail;
                 let shared = &shared;
-                scope.spawn(move || shared.eval_states(range, mine, worker));
+                scope.spawn(move |_| shared.eval_states(range, mine, worker));
             }
         });
     }
