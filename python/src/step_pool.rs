@@ -2,14 +2,13 @@
 //! thread runs the first block itself.
 //!
 //! A vector environment is stepped with gaps in between: the caller's policy and Python's own
-//! work run between two steps. Measured on this project's two-core machine (Ant, 8 environments,
-//! 2 ms of work between steps), a rayon pool whose workers fall asleep in those gaps stepped a
-//! batch in 0.93 ms against 1.07 ms on one thread: the caller sleeps while the pool works, and
-//! waking the pool's threads one after another costs nearly what the second thread saves. Here
-//! the caller steps its own block, so only the other blocks' threads need waking, and each of
-//! them first polls for [`SPIN_BEFORE_PARK`], so that back-to-back steps never wake a sleeping
-//! thread at all: 0.68 ms with the workers parked before every step, 0.56 ms with them polling.
-//! Every poll yields the core, so that a worker sharing one core with the caller lets it run.
+//! work run between two steps. A pool whose workers fall asleep in those gaps, with the caller
+//! asleep while they work, pays for waking them one after another. Here the caller steps its own
+//! block, so only the other blocks' threads need waking, and each of them first polls for
+//! [`SPIN_BEFORE_PARK`], so that back-to-back steps never wake a sleeping thread at all. Every
+//! poll yields the core, so that a worker sharing one core with the caller lets it run.
+//! docs/PYTHON.md measures it against the rayon pool it replaced
+//! (`benches/python_vector_threads.py`).
 
 use std::any::Any;
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};

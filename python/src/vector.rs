@@ -163,14 +163,15 @@ impl Batch {
         match &mut self.pool {
             None => step_slots(&mut self.slots, actions, a, obs, d, limit, &mut outcomes, &mut errors),
             Some(pool) => {
+                // At most as many threads as environments, so the caller's block is full.
                 let block = n.div_ceil(pool.threads());
                 let mut mine = std::mem::take(&mut self.slots);
-                let mut theirs = mine.split_off(block.min(n));
+                let mut theirs = mine.split_off(block);
                 let mut returned = Vec::with_capacity(theirs.len());
-                let (own_obs, mut rest_obs) = obs.split_at_mut(block.min(n) * d);
-                let (own_outcomes, mut rest_outcomes) = outcomes.split_at_mut(block.min(n));
-                let (own_errors, mut rest_errors) = errors.split_at_mut(block.min(n));
-                let mut next_action = block.min(n) * a;
+                let (own_obs, mut rest_obs) = obs.split_at_mut(block * d);
+                let (own_outcomes, mut rest_outcomes) = outcomes.split_at_mut(block);
+                let (own_errors, mut rest_errors) = errors.split_at_mut(block);
+                let mut next_action = block * a;
                 let load = |work: &mut Block| {
                     let count = block.min(theirs.len());
                     work.slots.extend(theirs.drain(..count));
@@ -184,7 +185,7 @@ impl Batch {
                     work.errors.clear();
                     work.errors.resize(count, None);
                 };
-                let own = || step_slots(&mut mine, &actions[..block.min(n) * a], a, own_obs, d, limit, own_outcomes, own_errors);
+                let own = || step_slots(&mut mine, &actions[..block * a], a, own_obs, d, limit, own_outcomes, own_errors);
                 let unload = |work: &mut Block| {
                     let count = work.slots.len();
                     let (obs, o) = std::mem::take(&mut rest_obs).split_at_mut(count * d);

@@ -336,7 +336,7 @@ impl<T: Real> Shared<'_, T> {
         // u (with b₂) and g at δ = 0, padded with zeros to whole passes, as are W₂'s columns
         // and w₃: the padding lanes add relu(0)·0.
         let zero = T::zero_impl();
-        let passes = h2.div_ceil(SWEEP_LANES);
+        let passes = worker.w3.len(); // one lane block of w₃ per pass
         worker.cur.clear();
         worker.cur.resize(2 * passes, [[zero; DOT_LANES]; BLOCKS]);
         let (u0, g0) = worker.cur.split_at_mut(passes);
@@ -354,7 +354,7 @@ impl<T: Real> Shared<'_, T> {
         }
         worker.dots.clear();
         worker.dots.resize(steps, [zero; DOT_LANES]);
-        let side = Side { steps: &worker.steps, units: &worker.events, changes: &worker.changes, w2t: &worker.w2t, w3: &worker.w3, passes };
+        let side = Side { steps: &worker.steps, units: &worker.events, changes: &worker.changes, w2t: &worker.w2t, w3: &worker.w3 };
         let (u0, g0) = worker.cur.split_at(passes);
         for p in 0..passes {
             side.sweep_lanes::<FUSED>(p, u0[p], g0[p], &mut worker.dots);
@@ -512,7 +512,6 @@ struct Side<'a, T: Real> {
     changes: &'a [[T; 2]],
     w2t: &'a [Lanes<T>],
     w3: &'a [Lanes<T>],
-    passes: usize,
 }
 
 impl<T: Real> Side<'_, T> {
@@ -531,7 +530,7 @@ impl<T: Real> Side<'_, T> {
                 }
             }
             for (&unit, &[correction, sign]) in events.by_ref().take(count) {
-                let col = &self.w2t[unit * self.passes + p];
+                let col = &self.w2t[unit * self.w3.len() + p];
                 for k in 0..BLOCKS {
                     for q in 0..DOT_LANES {
                         u[k][q] = mul_add(col[k][q], correction, u[k][q]);
