@@ -11,18 +11,24 @@ coordinate-variant sweep that one `agent.update` performs, at batch 256, 256-256
   (state, dimension) N steps and E switching units, each 2·h₂ multiply-adds;
 - TD3's actor and QPC's, D3PC-CA's and TD3-DQ's continuous actors train every second update.
 
-    python benches/update_flops.py [--switching 23.3] [--peak 97.4]
+    python benches/update_flops.py [--switching E] [--peak 97.4]
 
-`--switching` is E, the first-layer units that switch per (state, dimension) across the bins (23.3 on
-the trained Ant critic of learn/tests/data, printed by `cargo test --release -p d2pc-learn --test
-coordinate_variants trained -- --nocapture`); `--peak` the GEMM rate in GFLOP/s that
-`cargo bench --bench mlp` prints, which turns the count into a floor in milliseconds.
+E, the first-layer units that switch per (state, dimension) across the bins, is by default the
+count on the grid's trained critics (`cargo run --release -p d2pc-learn --example sweep_events --
+<run_dir>...`, the first critic at 256 states of the second half of its replay buffer): Walker2d
+SD2PC 24.1, Ant SD2PC 29.9, Humanoid SD2PC 3.3, HalfCheetah 13.9 (its SAC critic, no decomposed
+HalfCheetah run having finished when this was measured); Hopper, which has no grid run, takes the
+23.3 of the trained Ant SAC critic of learn/tests/data (`cargo test --release -p d2pc-learn --test
+coordinate_variants trained -- --nocapture`). `--switching 23.3` sets one E for every task.
+`--peak` is the GEMM rate in GFLOP/s that `cargo bench --bench mlp` prints, which turns the count
+into a floor in milliseconds.
 """
 
 import argparse
 
 B, H, N = 256, 256, 20
 TASKS = {"hopper": (11, 3), "walker2d": (17, 6), "half_cheetah": (17, 6), "ant": (105, 8), "humanoid": (348, 17)}
+SWITCHING = {"hopper": 23.3, "walker2d": 24.1, "half_cheetah": 13.9, "ant": 29.9, "humanoid": 3.3}
 ALGOS = ["sac", "td3", "sd2pc", "d3pc", "qpc", "d3pc_ca", "td3_dq"]
 
 
@@ -78,15 +84,16 @@ def account(algo, s, m, switching):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--switching", type=float, default=23.3)
+    parser.add_argument("--switching", type=float, default=None, help="one E for every task")
     parser.add_argument("--peak", type=float, default=97.4)
     args = parser.parse_args()
     print("| task | algorithm | dense MFLOP | sweep product MFLOP | sweep loops MFLOP | total MFLOP | floor ms | arithmetic × SAC's |")
     print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |")
     for task, (s, m) in TASKS.items():
-        sac = sum(account("sac", s, m, args.switching))
+        switching = SWITCHING[task] if args.switching is None else args.switching
+        sac = sum(account("sac", s, m, switching))
         for algo in ALGOS:
-            d, p, l = account(algo, s, m, args.switching)
+            d, p, l = account(algo, s, m, switching)
             total = d + p + l
             print(f"| {task} | {algo} | {d / 1e6:.0f} | {p / 1e6:.0f} | {l / 1e6:.0f} | {total / 1e6:.0f} | {total / args.peak / 1e6:.1f} | {total / sac:.2f} |")
 
