@@ -399,10 +399,12 @@ def lowest_point(m, d, geoms):
     return float(low)
 
 
-def saturated(task):
+def saturated(task, runs=None, patterns=("plus", "minus", "alternating")):
     """The lowest point any floor-colliding geom reaches under 10 000 control steps of each
     saturated action pattern from the seed-0 reset state, and again from that state moved by
-    1e-15·N(0, 1) (four times): the spread round-off alone gives MuJoCo over such a run."""
+    1e-15·N(0, 1) (`runs` − 1 times, `SATURATED_RUNS` by default): the spread round-off alone gives
+    MuJoCo over such a run."""
+    runs = SATURATED_RUNS if runs is None else runs
     env = gymnasium.make(GYM_IDS[task], **({"terminate_when_unhealthy": False} if healthy_flag(task) else {}))
     u = env.unwrapped
     m = u.model
@@ -414,9 +416,9 @@ def saturated(task):
         and any((m.geom_contype[g] & m.geom_conaffinity[f]) or (m.geom_contype[f] & m.geom_conaffinity[g]) for f in floor)
     ]
     out = {}
-    for name in ("plus", "minus", "alternating"):
+    for name in patterns:
         lows = []
-        for k in range(SATURATED_RUNS):
+        for k in range(runs):
             env.reset(seed=0)
             if k > 0:
                 u.set_state(u.data.qpos + 1e-15 * np.random.default_rng(k).standard_normal(m.nq), u.data.qvel.copy())
