@@ -399,12 +399,10 @@ def lowest_point(m, d, geoms):
     return float(low)
 
 
-def saturated(task, runs=None, patterns=("plus", "minus", "alternating")):
+def saturated(task, runs=SATURATED_RUNS, patterns=("plus", "minus", "alternating")):
     """The lowest point any floor-colliding geom reaches under 10 000 control steps of each
     saturated action pattern from the seed-0 reset state, and again from that state moved by
-    1e-15·N(0, 1) (`runs` − 1 times, `SATURATED_RUNS` by default): the spread round-off alone gives
-    MuJoCo over such a run."""
-    runs = SATURATED_RUNS if runs is None else runs
+    1e-15·N(0, 1) (`runs` − 1 times): the spread round-off alone gives MuJoCo over such a run."""
     env = gymnasium.make(GYM_IDS[task], **({"terminate_when_unhealthy": False} if healthy_flag(task) else {}))
     u = env.unwrapped
     m = u.model
