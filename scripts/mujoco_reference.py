@@ -41,10 +41,13 @@ For each of the six tasks, writes `tests/golden/<task>.json` with
   * `saturated`: from the seed-0 reset state, 10 000 control steps each of all-+1, all-−1 and
     alternating (+1, −1 every step) actions with termination off, and the lowest point any
     floor-colliding geom reached (m, measured after every control step at the final state); five
-    runs each, the first from the reset state itself and four from it moved by 1e-15·N(0, 1).
+    runs each, the first from the reset state itself and four from it moved by 1e-15·N(0, 1), and
+    where those five spread (round-off alone moves the statistic: the alternating pattern on
+    Walker2d and HalfCheetah) 20 more, so that a median can be compared with a known error.
 
 Versions are pinned in `scripts/requirements.txt`. Run from the repository root:
-    python scripts/mujoco_reference.py
+    python scripts/mujoco_reference.py                    # everything
+    python scripts/mujoco_reference.py --saturated-only   # only `saturated`, the rest kept as it is
 """
 
 import json
@@ -300,6 +303,9 @@ EPISODE_SEEDS = [0, 1, 2, 3, 4]
 ROLLOUT_STEPS = 1000
 SATURATED_STEPS = 10_000
 SATURATED_RUNS = 5
+# Runs of a pattern whose first SATURATED_RUNS spread by more than round-off of the depth itself.
+SATURATED_CHAOTIC_RUNS = 25
+SATURATED_CHAOTIC_SPREAD = 1e-9
 
 
 def six_digits(a):
@@ -399,10 +405,12 @@ def lowest_point(m, d, geoms):
     return float(low)
 
 
-def saturated(task, runs=SATURATED_RUNS, patterns=("plus", "minus", "alternating")):
+def saturated(task, runs=SATURATED_RUNS, patterns=("plus", "minus", "alternating"), chaotic_runs=SATURATED_CHAOTIC_RUNS):
     """The lowest point any floor-colliding geom reaches under 10 000 control steps of each
     saturated action pattern from the seed-0 reset state, and again from that state moved by
-    1e-15·N(0, 1) (`runs` − 1 times): the spread round-off alone gives MuJoCo over such a run."""
+    1e-15·N(0, 1) (`runs` − 1 times): the spread round-off alone gives MuJoCo over such a run.
+    A pattern whose `runs` lows spread by more than SATURATED_CHAOTIC_SPREAD is run on to
+    `chaotic_runs` (run k moved by `default_rng(k)`, so the first `runs` are the same either way)."""
     env = gymnasium.make(GYM_IDS[task], **({"terminate_when_unhealthy": False} if healthy_flag(task) else {}))
     u = env.unwrapped
     m = u.model
@@ -416,7 +424,8 @@ def saturated(task, runs=SATURATED_RUNS, patterns=("plus", "minus", "alternating
     out = {}
     for name in patterns:
         lows = []
-        for k in range(runs):
+        k = 0
+        while k < runs or (k < chaotic_runs and geoms and max(lows) - min(lows) > SATURATED_CHAOTIC_SPREAD):
             env.reset(seed=0)
             if k > 0:
                 u.set_state(u.data.qpos + 1e-15 * np.random.default_rng(k).standard_normal(m.nq), u.data.qvel.copy())
@@ -430,6 +439,7 @@ def saturated(task, runs=SATURATED_RUNS, patterns=("plus", "minus", "alternating
                 if geoms:
                     low = min(low, lowest_point(m, u.data, geoms))
             lows.append(float(low) if geoms else None)
+            k += 1
         out[name] = lows if geoms else None
     env.close()
     return out
@@ -519,7 +529,21 @@ def write(name, out, items="states"):
     print(f"wrote {path}: {len(out[items])} {items}, {os.path.getsize(path) / 1e6:.2f} MB")
 
 
+def rewrite_saturated():
+    """Replaces only the `saturated` field of each task's golden file, keeping the rest as it is."""
+    for task in TASKS:
+        path = os.path.join(OUT, f"{task}.json")
+        with open(path) as f:
+            out = json.load(f)
+        out["saturated"] = saturated(task)
+        write(task, out)
+
+
 def main():
+    if sys.argv[1:] == ["--saturated-only"]:
+        return rewrite_saturated()
+    if sys.argv[1:]:
+        sys.exit(f"unknown arguments {sys.argv[1:]}, expected none or --saturated-only")
     os.makedirs(OUT, exist_ok=True)
     generator = f"scripts/mujoco_reference.py (mujoco {mujoco.__version__}, gymnasium {gymnasium.__version__})"
     for task, (xml, frame_skip, scale, gaussian) in TASKS.items():

@@ -5,13 +5,15 @@
 //! `saturated`, measured the same way: the lowest point of any floor-colliding geom after each
 //! control step).
 //!
-//! After a few hundred steps the trajectories part (the tasks are chaotic: MuJoCo moved by 1e-15
-//! reaches Walker2d's alternating depth anywhere from 16.7 to 18.7 mm), so the depth of one run is
-//! a sample of a spread, and one run of either simulator can land in its tail (ours from the
-//! unmoved state reached 21.3 mm where four moved copies reached 16.7–17.6). Both sides therefore
-//! run five times (from the reset state, and from it moved by 1e-15·N(0, 1) four times), and the
-//! median of ours may be no deeper than MuJoCo's median plus `DEPTH_SLACK`.
-//! Regenerate the data: `python scripts/mujoco_reference.py`.
+//! After a few hundred steps the trajectories of a chaotic pattern part (MuJoCo moved by 1e-15
+//! reaches HalfCheetah's alternating depth anywhere from 48.1 to 60.3 mm), so the depth of one run
+//! is a sample of a spread, and one run of either simulator can land in its tail. Both sides run
+//! as many times as the golden data holds (from the reset state, and from it moved by
+//! 1e-15·N(0, 1)): five where MuJoCo's five agree, 25 where they spread (the alternating pattern
+//! on Walker2d and HalfCheetah). The median of ours may be no deeper than MuJoCo's median by more
+//! than the error of the two medians: `SLACK_SE` standard errors of their difference, or
+//! `DEPTH_ROUNDOFF` where the runs agree.
+//! Regenerate the data: `python scripts/mujoco_reference.py --saturated-only`.
 
 // Shared by the test files, each reading its share (`tests/golden_fields.rs` checks the whole).
 #[allow(dead_code)]
@@ -24,8 +26,13 @@ use sim::model::Model;
 use sim::physics::{Physics, World};
 use sim::TaskId;
 
-/// How much deeper than MuJoCo's the median of our five runs may be (m).
-const DEPTH_SLACK: f64 = 0.001;
+/// Standard errors of the difference of the two medians that ours may lie below MuJoCo's: a
+/// one-sided bound that a same-distributed pair crosses about once in 700 (normal errors).
+const SLACK_SE: f64 = 3.0;
+
+/// The slack where neither side's runs spread (m): the last digits of a depth of centimetres
+/// after 10 000 steps, which differ by round-off between the two simulators.
+const DEPTH_ROUNDOFF: f64 = 1e-10;
 
 fn random_steps(task: TaskId, steps: usize) {
     let model = Model::builtin(task).unwrap();
@@ -50,14 +57,23 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// The standard error of a sample median, `√(π/2) · s / √n` (large-sample, normal; s with ddof 1).
+fn median_standard_error(v: &[f64]) -> f64 {
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (std::f64::consts::FRAC_PI_2 * var / n).sqrt()
+}
+
 fn saturated(task: TaskId) {
     let g = golden(task);
     let model = Model::builtin(task).unwrap();
     let (lo, hi): (Vec<f64>, Vec<f64>) = model.companion.actuator.iter().map(|a| (a.ctrlrange[0], a.ctrlrange[1])).unzip();
     let reset = &g.episodes[0];
     for (name, reference) in [("plus", &g.saturated.plus), ("minus", &g.saturated.minus), ("alternating", &g.saturated.alternating)] {
+        let runs = reference.as_ref().map_or(5, Vec::len) as u64;
         let mut lows = Vec::new();
-        for run in 0..5u64 {
+        for run in 0..runs {
             let mut world = World::new(model.clone(), Physics::Native).unwrap();
             let mut rng = rand_pcg::Pcg64::seed_from_u64(run);
             let qpos: Vec<f64> = reset
@@ -78,8 +94,19 @@ fn saturated(task: TaskId) {
         match reference {
             Some(theirs) => {
                 let (ours_m, theirs_m) = (median(lows.clone()), median(theirs.clone()));
-                println!("{} {name}: lowest geom point, median of 5 runs {ours_m:.4} m (runs {lows:.4?}); MuJoCo {theirs_m:.4} m (runs {theirs:.4?})", task.name());
-                assert!(ours_m >= theirs_m - DEPTH_SLACK, "{} {name}: our median depth {ours_m} m, MuJoCo's {theirs_m} m", task.name());
+                let se = median_standard_error(&lows).hypot(median_standard_error(theirs));
+                let slack = (SLACK_SE * se).max(DEPTH_ROUNDOFF);
+                println!(
+                    "{} {name}: lowest geom point, median of {runs} runs {ours_m:.6} m, MuJoCo's {theirs_m:.6} m: \
+                     ours − MuJoCo's {:.3e} m, slack {slack:.3e} m (SE {se:.3e}); ours {lows:.4?}",
+                    task.name(),
+                    ours_m - theirs_m
+                );
+                assert!(
+                    ours_m >= theirs_m - slack,
+                    "{} {name}: our median depth {ours_m} m is below MuJoCo's {theirs_m} m by more than {slack} m",
+                    task.name()
+                );
             }
             None => println!("{} {name}: finite (no floor)", task.name()),
         }

@@ -50,7 +50,8 @@ pub struct GoldenEpisode {
 }
 
 /// The lowest point of any floor-colliding geom (m) under 10 000 steps of saturated actions:
-/// five runs each, from the seed-0 reset state and from it moved by 1e-15 four times.
+/// from the seed-0 reset state and from it moved by 1e-15, five runs each, 25 where the five
+/// spread (the pattern is chaotic).
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GoldenSaturated {
