@@ -113,8 +113,11 @@ pub(crate) struct NativeData {
     /// Mass matrix (dense, `nv × nv`, lower triangle and diagonal), and its tree LDLᵀ factor.
     pub qm: Vec<f64>,
     pub qld: Vec<f64>,
-    /// The factor of `M + h·diag(damping)` for Euler's implicit damping.
+    /// `1 / D` of `qld` (MuJoCo's `qLDiagInv`).
+    pub qld_inv_d: Vec<f64>,
+    /// The factor of `M + h·diag(damping)` for Euler's implicit damping, and its `1 / D`.
     pub qld_damped: Vec<f64>,
+    pub qld_damped_inv_d: Vec<f64>,
 
     pub qfrc_bias: Vec<f64>,
     pub qfrc_passive: Vec<f64>,
@@ -172,7 +175,9 @@ impl NativeData {
             cfrc_ext: vec![[0.0; 6]; nb],
             qm: zeros(nv * nv),
             qld: zeros(nv * nv),
+            qld_inv_d: zeros(nv),
             qld_damped: zeros(nv * nv),
+            qld_damped_inv_d: zeros(nv),
             qfrc_bias: zeros(nv),
             qfrc_passive: zeros(nv),
             qfrc_actuator: zeros(nv),

@@ -48,11 +48,11 @@ pub(crate) fn euler(m: &NativeModel, d: &mut NativeData) {
         for i in 0..nv {
             d.qld_damped[i * nv + i] += h * m.dof_damping[i];
         }
-        factor(m, &mut d.qld_damped);
+        factor(m, &mut d.qld_damped, &mut d.qld_damped_inv_d);
         for i in 0..nv {
             d.tmp[i] = d.qfrc_smooth[i] + d.qfrc_constraint[i];
         }
-        solve(m, &d.qld_damped, &mut d.tmp);
+        solve(m, &d.qld_damped, &d.qld_damped_inv_d, &mut d.tmp);
     } else {
         d.tmp.copy_from_slice(&d.qacc);
     }

@@ -36,8 +36,8 @@ pub(crate) fn set_invweight0(m: &mut NativeModel) -> Result<()> {
         });
     }
     m.mean_inertia = if nv == 0 { 1.0 } else { (0..nv).map(|i| d.qm[i * nv + i]).sum::<f64>() / nv as f64 };
-    let mut ld = d.qm.clone();
-    factor(m, &mut ld);
+    let (mut ld, mut inv_d) = (d.qm.clone(), vec![0.0; nv]);
+    factor(m, &mut ld, &mut inv_d);
     let mut column = vec![0.0; nv];
     // (J M⁻¹ Jᵀ)ₖₖ for the rows of `jac` (k × nv).
     let diag_of = |rows: &[f64], k: usize, column: &mut Vec<f64>| -> Vec<f64> {
@@ -45,7 +45,7 @@ pub(crate) fn set_invweight0(m: &mut NativeModel) -> Result<()> {
             .map(|r| {
                 let row = &rows[r * nv..(r + 1) * nv];
                 column.copy_from_slice(row);
-                solve(m, &ld, column);
+                solve(m, &ld, &inv_d, column);
                 row.iter().zip(column.iter()).map(|(a, b)| a * b).sum()
             })
             .collect()

@@ -35,12 +35,12 @@ pub(crate) fn kinematics(m: &NativeModel, d: &mut NativeData) {
         d.xquat[b] = quat;
         d.xmat[b] = quat_to_mat(quat);
         d.xipos[b] = add(pos, mat_vec(&d.xmat[b], m.body_ipos[b]));
-        d.ximat[b] = mat_mul(&d.xmat[b], &quat_to_mat(m.body_iquat[b]));
+        d.ximat[b] = frame_rotation(quat, &d.xmat[b], m.body_iquat[b]);
     }
     for g in 0..m.geom_type.len() {
         let b = m.geom_body[g];
         d.geom_xpos[g] = geom_centre(m, g, d.xpos[b], &d.xmat[b]);
-        d.geom_xmat[g] = geom_rotation(m, g, d.xquat[b]);
+        d.geom_xmat[g] = geom_rotation(m, g, d.xquat[b], &d.xmat[b]);
     }
     for s in 0..m.site_body.len() {
         let b = m.site_body[s];
@@ -95,10 +95,23 @@ pub(crate) fn geom_centre(m: &NativeModel, g: usize, body_pos: V3, body_mat: &M3
     add(body_pos, mat_vec(body_mat, m.geom_pos[g]))
 }
 
-/// Geom `g`'s rotation, from its body's orientation.
+/// Geom `g`'s rotation, from its body's orientation and rotation matrix.
 #[inline(always)]
-pub(crate) fn geom_rotation(m: &NativeModel, g: usize, body_quat: Quat) -> M3 {
-    quat_to_mat(quat_normalize(quat_mul(body_quat, m.geom_quat[g])))
+pub(crate) fn geom_rotation(m: &NativeModel, g: usize, body_quat: Quat, body_mat: &M3) -> M3 {
+    frame_rotation(body_quat, body_mat, m.geom_quat[g])
+}
+
+/// The rotation of a frame at `offset` from a body (MuJoCo's `mj_local2Global`, read in its
+/// source to settle the rounding): the matrix of the unnormalised product `body ⊗ offset`, or the
+/// body's own matrix when the offset is exactly the identity. The two agree to the bit there
+/// (a product with the identity quaternion is exact), so the copy only saves the arithmetic.
+#[inline(always)]
+fn frame_rotation(body_quat: Quat, body_mat: &M3, offset: Quat) -> M3 {
+    if offset == [1.0, 0.0, 0.0, 0.0] {
+        *body_mat
+    } else {
+        quat_to_mat(quat_mul(body_quat, offset))
+    }
 }
 
 /// `subtree_com`, `cinert` (each body's inertia about its tree's reference point, world axes)

@@ -38,16 +38,19 @@ pub(crate) fn composite_rigid_body(m: &NativeModel, d: &mut NativeData) {
 }
 
 /// Factorises the matrix `a` (lower triangle, tree sparsity) in place into `Lᵀ D L`: `D` on the
-/// diagonal, the unit lower `L` below it.
-pub(crate) fn factor(m: &NativeModel, a: &mut [f64]) {
+/// diagonal, the unit lower `L` below it; `inv_d` gets `1 / D`. As MuJoCo's `mj_factorI` (read to
+/// settle the rounding), `L` is scaled by `1 / D` rather than divided by `D`, and the solves
+/// multiply by it.
+pub(crate) fn factor(m: &NativeModel, a: &mut [f64], inv_d: &mut [f64]) {
     let nv = m.nv;
     for k in (0..nv).rev() {
         let (above, rest) = a.split_at_mut(k * nv);
         let row_k = &mut rest[..nv];
-        let dk = row_k[k];
+        let inv_dk = 1.0 / row_k[k];
+        inv_d[k] = inv_dk;
         let ancestors = m.ancestors(k);
         for (n, &i) in ancestors.iter().enumerate() {
-            let scale = row_k[i] / dk;
+            let scale = row_k[i] * inv_dk;
             // Row i gets −scale × row k on i's ancestors and i itself: those are exactly the
             // ancestors of k from i upwards.
             let row_i = &mut above[i * nv..(i + 1) * nv];
@@ -60,12 +63,12 @@ pub(crate) fn factor(m: &NativeModel, a: &mut [f64]) {
     }
 }
 
-/// Solves `(Lᵀ D L) x = x` in place with the factor from [`factor`].
-pub(crate) fn solve(m: &NativeModel, ld: &[f64], x: &mut [f64]) {
+/// Solves `(Lᵀ D L) x = x` in place with the factor and `1 / D` from [`factor`].
+pub(crate) fn solve(m: &NativeModel, ld: &[f64], inv_d: &[f64], x: &mut [f64]) {
     let nv = m.nv;
     solve_transposed_factor(m, ld, x);
-    for k in 0..nv {
-        x[k] /= ld[k * nv + k];
+    for (v, s) in x.iter_mut().zip(inv_d) {
+        *v *= s;
     }
     // L x = z, from the root down.
     for k in 0..nv {
@@ -154,8 +157,8 @@ mod tests {
                 qm[i * nv + j] = (0..nv).map(|k| l[k * nv + i] * d[k] * l[k * nv + j]).sum();
             }
         }
-        let mut ld = qm.clone();
-        factor(&m, &mut ld);
+        let (mut ld, mut inv_d) = (qm.clone(), vec![0.0; nv]);
+        factor(&m, &mut ld, &mut inv_d);
         let inv_sqrt_d: Vec<f64> = (0..nv).map(|k| 1.0 / ld[k * nv + k].sqrt()).collect();
         let a: Vec<f64> = (0..nv).map(|i| wobble(100 + i)).collect();
         // A sparse right-hand side, as a constraint row is.
@@ -163,7 +166,7 @@ mod tests {
         let (mut ya, mut yb, mut minv_b) = (a.clone(), b.clone(), b.clone());
         half_solve(&m, &ld, &inv_sqrt_d, &mut ya);
         half_solve(&m, &ld, &inv_sqrt_d, &mut yb);
-        solve(&m, &ld, &mut minv_b);
+        solve(&m, &ld, &inv_d, &mut minv_b);
         let half: f64 = ya.iter().zip(&yb).map(|(x, y)| x * y).sum();
         let full: f64 = a.iter().zip(&minv_b).map(|(x, y)| x * y).sum();
         let scale = a.iter().zip(&minv_b).map(|(x, y)| (x * y).abs()).sum::<f64>();

@@ -82,8 +82,9 @@ pub(crate) fn column(r: &M3, k: usize) -> V3 {
     [r[k], r[3 + k], r[6 + k]]
 }
 
-/// `A·B`.
-pub(crate) fn mat_mul(a: &M3, b: &M3) -> M3 {
+/// `A·B` (the tests' reference for the quaternion product).
+#[cfg(test)]
+fn mat_mul(a: &M3, b: &M3) -> M3 {
     let mut out = [0.0; 9];
     for i in 0..3 {
         for j in 0..3 {

@@ -365,7 +365,7 @@ impl NativeWorld {
         let mut low = f64::INFINITY;
         for g in (0..m.geom_type.len()).filter(|&g| m.geom_touches_plane[g]) {
             let body = &frames[m.geom_body[g]];
-            let (c, r) = (kinematics::geom_centre(m, g, body.pos, &body.mat), kinematics::geom_rotation(m, g, body.quat));
+            let (c, r) = (kinematics::geom_centre(m, g, body.pos, &body.mat), kinematics::geom_rotation(m, g, body.quat, &body.mat));
             let size = m.geom_size[g];
             let z = match m.geom_type[g] {
                 GeomType::Capsule => c[2] - r[8].abs() * size[1] - size[0],
@@ -385,7 +385,7 @@ fn forward(m: &NativeModel, d: &mut NativeData, solvers: &mut Solvers) {
     kinematics::com_pos(m, d);
     mass_matrix::composite_rigid_body(m, d);
     d.qld.copy_from_slice(&d.qm);
-    mass_matrix::factor(m, &mut d.qld);
+    mass_matrix::factor(m, &mut d.qld, &mut d.qld_inv_d);
     collision::collide(m, d);
     constraint::make_rows(m, d);
     dynamics::com_vel(m, d);
@@ -396,6 +396,6 @@ fn forward(m: &NativeModel, d: &mut NativeData, solvers: &mut Solvers) {
         d.qfrc_smooth[i] = d.qfrc_passive[i] - d.qfrc_bias[i] + d.qfrc_actuator[i];
     }
     d.qacc_smooth.copy_from_slice(&d.qfrc_smooth);
-    mass_matrix::solve(m, &d.qld, &mut d.qacc_smooth);
+    mass_matrix::solve(m, &d.qld, &d.qld_inv_d, &mut d.qacc_smooth);
     solvers.solve(m, d);
 }

@@ -90,7 +90,7 @@ pub(crate) fn solve(m: &NativeModel, d: &mut NativeData, p: &mut PgsScratch) -> 
         }
     }
     d.qacc.copy_from_slice(&d.qfrc_constraint);
-    mass_matrix::solve(m, &d.qld, &mut d.qacc);
+    mass_matrix::solve(m, &d.qld, &d.qld_inv_d, &mut d.qacc);
     for (a, s) in d.qacc.iter_mut().zip(&d.qacc_smooth) {
         *a += s;
     }

@@ -306,7 +306,7 @@ fn newton_step_few_rows(m: &NativeModel, d: &NativeData, s: &mut NewtonScratch) 
         if !s.minv_jt_ready[r] {
             let y = &mut s.minv_jt[r * nv..(r + 1) * nv];
             y.copy_from_slice(&rows.jac[r * nv..(r + 1) * nv]);
-            mass_matrix::solve(m, &d.qld, y);
+            mass_matrix::solve(m, &d.qld, &d.qld_inv_d, y);
             s.minv_jt_ready[r] = true;
         }
     }
@@ -328,7 +328,7 @@ fn newton_step_few_rows(m: &NativeModel, d: &NativeData, s: &mut NewtonScratch) 
     }
     // u = M⁻¹ g; z = S⁻¹ J u; p = −(u − Y z).
     s.search.copy_from_slice(&s.grad);
-    mass_matrix::solve(m, &d.qld, &mut s.search);
+    mass_matrix::solve(m, &d.qld, &d.qld_inv_d, &mut s.search);
     s.woodbury.clear();
     for &r in &s.active {
         s.woodbury.push(row_dot(rows, nv, r, &s.search));
