@@ -529,23 +529,26 @@ def write(name, out, items="states"):
     print(f"wrote {path}: {len(out[items])} {items}, {os.path.getsize(path) / 1e6:.2f} MB")
 
 
-def rewrite_saturated():
-    """Replaces only the `saturated` field of each task's golden file, keeping the rest as it is."""
+def rewrite_saturated(generator):
+    """Replaces only the `saturated` field of each task's golden file, keeping the rest as it is;
+    refuses a file written by other versions, whose fields would then mix two MuJoCos."""
     for task in TASKS:
         path = os.path.join(OUT, f"{task}.json")
         with open(path) as f:
             out = json.load(f)
+        if out["generator"] != generator:
+            sys.exit(f"{path} was written by {out['generator']!r}, not {generator!r}: regenerate it whole")
         out["saturated"] = saturated(task)
         write(task, out)
 
 
 def main():
+    generator = f"scripts/mujoco_reference.py (mujoco {mujoco.__version__}, gymnasium {gymnasium.__version__})"
     if sys.argv[1:] == ["--saturated-only"]:
-        return rewrite_saturated()
+        return rewrite_saturated(generator)
     if sys.argv[1:]:
         sys.exit(f"unknown arguments {sys.argv[1:]}, expected none or --saturated-only")
     os.makedirs(OUT, exist_ok=True)
-    generator = f"scripts/mujoco_reference.py (mujoco {mujoco.__version__}, gymnasium {gymnasium.__version__})"
     for task, (xml, frame_skip, scale, gaussian) in TASKS.items():
         m = mujoco.MjModel.from_xml_path(os.path.join(ASSETS, xml))
         write(task, {

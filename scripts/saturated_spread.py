@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """How far MuJoCo's own median of five saturated-action runs moves with round-off.
 
-`sim/tests/native_stability.rs` compares the median, over five runs, of the lowest point any
+`sim/tests/native_stability.rs` compares the median, over its runs, of the lowest point any
 floor-colliding geom reaches under 10 000 control steps of saturated actions (the reset state and
-four copies moved by 1e-15·N(0, 1)) with MuJoCo's median of its five runs in `tests/golden/`. The
+copies moved by 1e-15·N(0, 1)) with MuJoCo's median of its runs in `tests/golden/` (five, or 25
+where the five spread). The
 tasks are chaotic, so each run is a sample of a spread. This script runs MuJoCo `--runs` times the
 same way (`saturated` of `scripts/mujoco_reference.py`: run 0 is the golden's first, runs 1–4 its
 others) and prints the lows, the medians of the disjoint groups of five, and the median of all:

@@ -27,11 +27,14 @@ use sim::physics::{Physics, World};
 use sim::TaskId;
 
 /// Standard errors of the difference of the two medians that ours may lie below MuJoCo's: a
-/// one-sided bound that a same-distributed pair crosses about once in 700 (normal errors).
+/// one-sided bound, crossed about once in 700 draws of the perturbations by a same-distributed
+/// pair if the errors were normal (more often for these skewed spreads, estimated from 25 runs).
 const SLACK_SE: f64 = 3.0;
 
-/// The slack where neither side's runs spread (m): the last digits of a depth of centimetres
-/// after 10 000 steps, which differ by round-off between the two simulators.
+/// The least slack (m), which applies where neither side's runs spread: the last digits of a
+/// depth of centimetres after 10 000 steps, which differ by round-off between the two simulators
+/// (1.8e-12 m at most). Unrelated to the reference script's 1e-9 m spread that marks a pattern
+/// chaotic, which only decides how many runs both sides make.
 const DEPTH_ROUNDOFF: f64 = 1e-10;
 
 fn random_steps(task: TaskId, steps: usize) {

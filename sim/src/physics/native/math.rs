@@ -131,7 +131,8 @@ pub(crate) fn quat_rotate(q: Quat, v: V3) -> V3 {
     add(add(v, scale(t, q[0])), cross(u, t))
 }
 
-/// The rotation matrix of a unit quaternion.
+/// The rotation matrix of a unit quaternion; applied as it is to products of unit quaternions,
+/// unit only to round-off, as MuJoCo's `mju_quat2Mat` is.
 pub(crate) fn quat_to_mat(q: Quat) -> M3 {
     let [w, x, y, z] = q;
     let (ww, xx, yy, zz) = (w * w, x * x, y * y, z * z);
