@@ -6,8 +6,8 @@ floor-colliding geom reaches under 10 000 control steps of saturated actions (th
 copies moved by 1e-15·N(0, 1)) with MuJoCo's median of its runs in `tests/golden/` (five, or 25
 where the five spread). The
 tasks are chaotic, so each run is a sample of a spread. This script runs MuJoCo `--runs` times the
-same way (`saturated` of `scripts/mujoco_reference.py`: run 0 is the golden's first, runs 1–4 its
-others) and prints the lows, the medians of the disjoint groups of five, and the median of all:
+same way (`saturated` of `scripts/mujoco_reference.py`, exactly `--runs` runs: run k is the
+golden's run k where the golden has one) and prints the lows, the medians of the disjoint groups of five, and the median of all:
 the noise floor of the test's statistic in MuJoCo itself.
 
 Versions are pinned in `scripts/requirements.txt`. From the repository root:
@@ -30,7 +30,7 @@ def main():
     for task in args.tasks.split(","):
         if task not in ref.GYM_IDS:
             parser.error(f"unknown task {task!r}, expected one of {', '.join(ref.GYM_IDS)}")
-        lows = ref.saturated(task, runs=args.runs, patterns=(args.pattern,))[args.pattern]
+        lows = ref.saturated(task, runs=args.runs, patterns=(args.pattern,), chaotic_runs=args.runs)[args.pattern]
         if lows is None:
             print(f"{task}: no floor-colliding geom")
             continue
@@ -38,7 +38,7 @@ def main():
         groups = [statistics.median(mm[i : i + 5]) for i in range(0, len(mm), 5)]
         print(f"{task} {args.pattern}, {args.runs} runs: lows (mm, sorted) {', '.join(f'{x:.1f}' for x in sorted(mm))}")
         print(
-            f"  medians of the disjoint groups of five (the first is the golden's): {', '.join(f'{g:.1f}' for g in groups)};"
+            f"  medians of the disjoint groups of five (the first is the golden's first five): {', '.join(f'{g:.1f}' for g in groups)};"
             f" range {max(groups) - min(groups):.1f} mm; median of all {statistics.median(mm):.1f} mm"
         )
 

@@ -104,8 +104,8 @@ pub(crate) fn geom_rotation(m: &NativeModel, g: usize, body_quat: Quat, body_mat
 /// The rotation of a frame at `offset` from a body (as MuJoCo's `mj_local2Global`, read in its
 /// source to settle the rounding): the matrix of the unnormalised product `body ⊗ offset`, or the
 /// body's own matrix when the offset is exactly the identity (MuJoCo's compiler decides that
-/// within a tolerance). The two agree exactly there
-/// (a product with the identity quaternion is exact), so the copy only saves the arithmetic.
+/// within a tolerance). The two agree exactly there (a product with the identity quaternion is
+/// exact), so the copy only saves the arithmetic.
 #[inline(always)]
 fn frame_rotation(body_quat: Quat, body_mat: &M3, offset: Quat) -> M3 {
     if offset == [1.0, 0.0, 0.0, 0.0] {
