@@ -30,3 +30,12 @@ pub fn widest() -> VectorIsa {
     }
     VectorIsa::Baseline
 }
+
+/// Whether this CPU can run `isa`'s variants.
+pub fn supports(isa: VectorIsa) -> bool {
+    match isa {
+        VectorIsa::Baseline => true,
+        VectorIsa::Avx2Fma => matches!(widest(), VectorIsa::Avx2Fma | VectorIsa::Avx512),
+        VectorIsa::Avx512 => widest() == VectorIsa::Avx512,
+    }
+}

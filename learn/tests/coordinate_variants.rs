@@ -6,6 +6,7 @@ mod common;
 use common::*;
 use faer::{MatRef, Par};
 use learn::nn::{critic_on_coordinate_variants, critic_on_coordinate_variants_plain, Activation, InferScratch, Mlp, VariantScratch};
+use learn::vector_isa::{supports, VectorIsa};
 use proptest::prelude::*;
 
 fn f32s(v: Vec<f64>) -> Vec<f32> {
@@ -32,16 +33,25 @@ proptest! {
     }
 }
 
-/// The largest difference between the fast path (the CPU's widest vector code, and the baseline
-/// code other CPUs run) and the plain evaluation, relative to the values' scale (at least 1), and
-/// the row where it is.
+/// Scratches for every vector code this CPU runs (AVX-512, AVX2, baseline).
+fn every_isa() -> Vec<VariantScratch<f32>> {
+    [VectorIsa::Avx512, VectorIsa::Avx2Fma, VectorIsa::Baseline]
+        .into_iter()
+        .filter(|&isa| supports(isa))
+        .map(VariantScratch::with_isa)
+        .collect()
+}
+
+/// The largest difference between the fast path (every vector code this CPU runs, and the
+/// baseline code other CPUs run) and the plain evaluation, relative to the values' scale (at
+/// least 1), and the row where it is.
 fn worst_difference(critic: &Mlp<f32>, sv: MatRef<'_, f32>, av: MatRef<'_, f32>, bins: &[f32]) -> (f32, usize) {
     let rows = sv.ncols() * av.nrows() * bins.len();
     let mut plain = vec![0.0f32; rows];
     critic_on_coordinate_variants_plain(critic, sv, av, bins, &mut plain, &mut InferScratch::new(), &mut Vec::new(), Par::Seq);
     let scale = plain.iter().fold(1.0f32, |a, b| a.max(b.abs()));
     let mut worst = (0.0f32, 0);
-    for mut scratch in [VariantScratch::new(), VariantScratch::baseline_only()] {
+    for mut scratch in every_isa() {
         let mut fast = vec![0.0f32; rows];
         critic_on_coordinate_variants(critic, sv, av, bins, &mut fast, &mut scratch, Par::Seq);
         for (k, (a, b)) in fast.iter().zip(&plain).enumerate() {
@@ -72,6 +82,34 @@ fn fast_path_equals_plain_across_chunks_and_threads() {
         for (a, b) in fast.iter().zip(&plain) {
             assert!((a - b).abs() <= 1e-5 * b.abs().max(1.0), "fast {a} vs plain {b}");
         }
+    }
+}
+
+/// AVX-512 holds two lane blocks per pass where AVX2 holds one, but both add the units into the
+/// partial sums in the same order: their values are the same bits, for widths that are and are
+/// not whole passes of either.
+#[test]
+fn avx2_and_avx512_give_the_same_bits() {
+    if !supports(VectorIsa::Avx512) {
+        println!("this CPU has no AVX-512: nothing to compare");
+        return;
+    }
+    let mut r = rng(5);
+    let (s_dim, m, n, batch) = (11, 5, 20, 24);
+    for h2 in [24, 32, 64, 96, 256] {
+        let critic = Mlp::<f32>::new(&[s_dim + m, 48, h2, 1], Activation::Relu, Activation::Identity, &mut r);
+        let states = f32s(uniform_vec(s_dim * batch, 3.0, &mut r));
+        let actions = f32s(uniform_vec(m * batch, 1.0, &mut r));
+        let bins: Vec<f32> = (0..n).map(|k| -1.0 + (2 * k + 1) as f32 / n as f32).collect();
+        let (sv, av) = (MatRef::from_column_major_slice(&states, s_dim, batch), MatRef::from_column_major_slice(&actions, m, batch));
+        let values = |isa| {
+            let mut out = vec![0.0f32; batch * m * n];
+            critic_on_coordinate_variants(&critic, sv, av, &bins, &mut out, &mut VariantScratch::with_isa(isa), Par::Seq);
+            out
+        };
+        let (wide, narrow) = (values(VectorIsa::Avx512), values(VectorIsa::Avx2Fma));
+        let differing = wide.iter().zip(&narrow).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
+        assert_eq!(differing, 0, "second layer of {h2}: {differing} of {} values differ between AVX-512 and AVX2", wide.len());
     }
 }
 

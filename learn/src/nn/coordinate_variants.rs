@@ -23,7 +23,8 @@ pub struct VariantScratch<T: Real = f32> {
     base_pre: Vec<T>,
     action_cols: Vec<T>,
     workers: Vec<WorkerScratch<T>>,
-    baseline_only: bool,
+    /// The vector code the sweep runs; `None` for the CPU's widest.
+    isa: Option<VectorIsa>,
 }
 
 /// The ping-pong activation buffers of one thread, and the sweep's.
@@ -39,8 +40,8 @@ struct WorkerScratch<T: Real> {
     deltas: Vec<T>,
     steps: Vec<(T, usize)>,
     dots: Vec<[T; DOT_LANES]>,
-    /// The last layer's weights, and W₂'s columns, in lane blocks (column `i`'s pass `p` at
-    /// `i·passes + p`).
+    /// The last layer's weights, and W₂'s columns, in lane blocks (column `i`'s block `p` at
+    /// `i·lane_blocks + p`).
     w3: Vec<Lanes<T>>,
     w2t: Vec<Lanes<T>>,
     /// Per unit, whether it switches somewhere along a side; the units that do, ascending, their
@@ -50,11 +51,13 @@ struct WorkerScratch<T: Real> {
     switch_z: Vec<T>,
     switch_w: Vec<T>,
     first_step: Vec<u32>,
-    /// The switching units grouped by step: step `t`'s are `events[bin_starts[t]..bin_starts[t + 1]]`,
-    /// with their changes of `u` and `g` (the correction and the slope, per event).
+    /// The switching units ordered by the step at which they switch (ascending units within a
+    /// step), those steps, their changes of `u` and `g` (the correction and the slope, per
+    /// event), and the number of events per step.
     events: Vec<usize>,
+    event_steps: Vec<u32>,
     changes: Vec<[T; 2]>,
-    bin_starts: Vec<usize>,
+    step_events: Vec<usize>,
     cursor: Vec<usize>,
 }
 
@@ -64,10 +67,14 @@ impl<T: Real> VariantScratch<T> {
         Self::default()
     }
 
-    /// Scratch that always runs the baseline x86-64 code, never the AVX2/AVX-512 variants: lets
-    /// the tests check the path that CPUs without those extensions take.
-    pub fn baseline_only() -> Self {
-        Self { baseline_only: true, ..Self::default() }
+    /// Scratch that runs the sweep with `isa`'s code, whatever wider code the CPU has: lets the
+    /// tests check the paths that other CPUs take (`VectorIsa::Baseline` for those without AVX2).
+    ///
+    /// # Panics
+    /// If this CPU cannot run `isa` ([`crate::vector_isa::supports`]).
+    pub fn with_isa(isa: VectorIsa) -> Self {
+        assert!(crate::vector_isa::supports(isa), "this CPU cannot run the {isa:?} code");
+        Self { isa: Some(isa), ..Self::default() }
     }
 }
 
@@ -140,7 +147,7 @@ pub fn critic_on_coordinate_variants<T: Real>(
         s_dim,
         m_dim,
         bins,
-        baseline_only: scratch.baseline_only,
+        isa: scratch.isa.unwrap_or_else(crate::vector_isa::widest),
     };
     if threads == 1 {
         shared.eval_states(0..batch, out, &mut scratch.workers[0]);
@@ -169,7 +176,7 @@ struct Shared<'a, T: Real> {
     s_dim: usize,
     m_dim: usize,
     bins: &'a [T],
-    baseline_only: bool,
+    isa: VectorIsa,
 }
 
 impl<T: Real> Shared<'_, T> {
@@ -196,40 +203,49 @@ impl<T: Real> Shared<'_, T> {
     /// bin as `u += Δ·g` (`g = W₂ (w ⊙ active)`) plus one correction per unit that switches: about
     /// four matrix-vector products per dimension instead of `N`. Exact up to rounding.
     ///
-    /// The vector loops are compiled twice: with AVX2 and FMA where the CPU has them (chosen at
-    /// run time, so the binary stays portable), and for baseline x86-64 otherwise.
+    /// The vector loops are compiled three times: with AVX-512, or AVX2 and FMA, where the CPU
+    /// has them (chosen at run time, so the binary stays portable), and for baseline x86-64.
     fn sweep_states(&self, range: std::ops::Range<usize>, out: &mut [T], worker: &mut WorkerScratch<T>) {
-        let isa = if self.baseline_only { VectorIsa::Baseline } else { crate::vector_isa::widest() };
-        match isa {
-            // SAFETY: `widest` reported the features each variant is compiled with.
+        match self.isa {
+            // SAFETY: `widest` reported, or `with_isa` checked, the features each variant is
+            // compiled with.
             #[cfg(target_arch = "x86_64")]
             VectorIsa::Avx512 => unsafe { self.sweep_states_avx512(range, out, worker) },
             #[cfg(target_arch = "x86_64")]
             VectorIsa::Avx2Fma => unsafe { self.sweep_states_avx2(range, out, worker) },
-            _ => self.sweep_states_with::<false>(range, out, worker),
+            _ => self.sweep_states_with::<false, 1>(range, out, worker),
         }
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn sweep_states_avx2(&self, range: std::ops::Range<usize>, out: &mut [T], worker: &mut WorkerScratch<T>) {
-        self.sweep_states_with::<true>(range, out, worker)
+        self.sweep_states_with::<true, 1>(range, out, worker)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2,fma")]
     unsafe fn sweep_states_avx512(&self, range: std::ops::Range<usize>, out: &mut [T], worker: &mut WorkerScratch<T>) {
-        self.sweep_states_with::<true>(range, out, worker)
+        self.sweep_states_with::<true, 2>(range, out, worker)
     }
 
-    /// The sweep; `FUSED` selects fused multiply-adds (only where the code has hardware FMA).
+    /// The sweep; `FUSED` selects fused multiply-adds (only where the code has hardware FMA), and
+    /// a pass holds `GROUP` lane blocks in registers (two where there are 32 vector registers of
+    /// 16 lanes, so that each step has twice the independent chains over the fused multiply-add's
+    /// latency). The partial sums take the units in the same order whatever `GROUP`, so AVX2 and
+    /// AVX-512 give the same bits.
     ///
     /// Every dimension's sweep starts at the base action itself (`δ = 0`), which is the same point
     /// for all `M` dimensions of a state: `W₂ h(ã)` is one column per state, and with the `M`
     /// columns `W₂ (w_m ⊙ active(ã))` the product has `B + B·M` columns (not `2·B·M`). From there
     /// the sweep goes up through the bins above `ã_m` and down through those below.
     #[inline(always)]
-    fn sweep_states_with<const FUSED: bool>(&self, range: std::ops::Range<usize>, out: &mut [T], worker: &mut WorkerScratch<T>) {
+    fn sweep_states_with<const FUSED: bool, const GROUP: usize>(
+        &self,
+        range: std::ops::Range<usize>,
+        out: &mut [T],
+        worker: &mut WorkerScratch<T>,
+    ) {
         let c = self.critic;
         let (h1, h2) = (c.sizes()[1], c.sizes()[2]);
         let (n, m_dim) = (self.bins.len(), self.m_dim);
@@ -238,16 +254,16 @@ impl<T: Real> Shared<'_, T> {
         let w3 = c.weight(2); // 1 × h2
 
         // w₃ and W₂'s columns in lane blocks, zero-padded to whole passes of the sweep.
-        let passes = h2.div_ceil(SWEEP_LANES);
+        let lane_blocks = h2.div_ceil(SWEEP_LANES).next_multiple_of(GROUP);
         let no_lanes = [[zero; DOT_LANES]; BLOCKS];
         worker.w3.clear();
-        worker.w3.resize(passes, no_lanes);
+        worker.w3.resize(lane_blocks, no_lanes);
         for (k, x) in worker.w3.as_flattened_mut().as_flattened_mut()[..h2].iter_mut().enumerate() {
             *x = w3[(0, k)];
         }
         worker.w2t.clear();
-        worker.w2t.resize(h1 * passes, no_lanes);
-        for (i, column) in worker.w2t.chunks_exact_mut(passes).enumerate() {
+        worker.w2t.resize(h1 * lane_blocks, no_lanes);
+        for (i, column) in worker.w2t.chunks_exact_mut(lane_blocks).enumerate() {
             for (k, x) in column.as_flattened_mut().as_flattened_mut()[..h2].iter_mut().enumerate() {
                 *x = w2[(k, i)];
             }
@@ -284,7 +300,7 @@ impl<T: Real> Shared<'_, T> {
                 for m in 0..m_dim {
                     let at = (j - range.start) * m_dim * n + m * n;
                     let columns = (jj, states + jj * m_dim + m);
-                    self.sweep_pair::<FUSED>(j, m, columns, &mut out[at..at + n], worker);
+                    self.sweep_pair::<FUSED, GROUP>(j, m, columns, &mut out[at..at + n], worker);
                 }
             }
             start = end;
@@ -295,16 +311,23 @@ impl<T: Real> Shared<'_, T> {
     /// `(u, g)` (`W₂ h(ã)` and `W₂ (w_m ⊙ active(ã))`), up through the bins at or above `ã_m`,
     /// then down through those below.
     #[inline(always)]
-    fn sweep_pair<const FUSED: bool>(&self, j: usize, m: usize, columns: (usize, usize), out: &mut [T], worker: &mut WorkerScratch<T>) {
+    fn sweep_pair<const FUSED: bool, const GROUP: usize>(
+        &self,
+        j: usize,
+        m: usize,
+        columns: (usize, usize),
+        out: &mut [T],
+        worker: &mut WorkerScratch<T>,
+    ) {
         let n = self.bins.len();
         let am = self.input[j * (self.s_dim + self.m_dim) + self.s_dim + m];
         let zero = T::zero_impl();
         let above = (0..n).find(|&b| self.bins[b] - am >= zero).unwrap_or(n);
         if above < n {
-            self.sweep_side::<FUSED>(j, m, columns, am, |t| above + t, n - above, out, worker);
+            self.sweep_side::<FUSED, GROUP>(j, m, columns, am, |t| above + t, n - above, out, worker);
         }
         if above > 0 {
-            self.sweep_side::<FUSED>(j, m, columns, am, |t| above - 1 - t, above, out, worker);
+            self.sweep_side::<FUSED, GROUP>(j, m, columns, am, |t| above - 1 - t, above, out, worker);
         }
     }
 
@@ -315,7 +338,7 @@ impl<T: Real> Shared<'_, T> {
     /// to bin as `u += Δ·g` (`g = W₂ (w ⊙ active)`) plus one correction per unit that switches.
     #[allow(clippy::too_many_arguments)] // the pair's coordinates and its side
     #[inline(always)]
-    fn sweep_side<const FUSED: bool>(
+    fn sweep_side<const FUSED: bool, const GROUP: usize>(
         &self,
         j: usize,
         m: usize,
@@ -336,10 +359,10 @@ impl<T: Real> Shared<'_, T> {
         // u (with b₂) and g at δ = 0, padded with zeros to whole passes, as are W₂'s columns
         // and w₃: the padding lanes add relu(0)·0.
         let zero = T::zero_impl();
-        let passes = worker.w3.len(); // one lane block of w₃ per pass
+        let lane_blocks = worker.w3.len(); // a whole number of passes (GROUP blocks each)
         worker.cur.clear();
-        worker.cur.resize(2 * passes, [[zero; DOT_LANES]; BLOCKS]);
-        let (u0, g0) = worker.cur.split_at_mut(passes);
+        worker.cur.resize(2 * lane_blocks, [[zero; DOT_LANES]; BLOCKS]);
+        let (u0, g0) = worker.cur.split_at_mut(lane_blocks);
         let (u0, g0) = (u0.as_flattened_mut().as_flattened_mut(), g0.as_flattened_mut().as_flattened_mut());
         for ((x, &u), &b) in u0.iter_mut().zip(&worker.u[u_col * h2..(u_col + 1) * h2]).zip(c.bias(1)) {
             *x = u + b;
@@ -349,15 +372,16 @@ impl<T: Real> Shared<'_, T> {
         worker.steps.clear();
         let mut previous = zero;
         for (t, &d) in worker.deltas.iter().enumerate() {
-            worker.steps.push((d - previous, worker.bin_starts[t + 1] - worker.bin_starts[t]));
+            worker.steps.push((d - previous, worker.step_events[t]));
             previous = d;
         }
         worker.dots.clear();
         worker.dots.resize(steps, [zero; DOT_LANES]);
         let side = Side { steps: &worker.steps, units: &worker.events, changes: &worker.changes, w2t: &worker.w2t, w3: &worker.w3 };
-        let (u0, g0) = worker.cur.split_at(passes);
-        for p in 0..passes {
-            side.sweep_lanes::<FUSED>(p, u0[p], g0[p], &mut worker.dots);
+        let (u0, g0) = worker.cur.split_at(lane_blocks);
+        for p in (0..lane_blocks).step_by(GROUP) {
+            let lanes = |v: &[Lanes<T>]| -> [Lanes<T>; GROUP] { v[p..p + GROUP].try_into().expect("a group of lane blocks") };
+            side.sweep_lanes::<FUSED, GROUP>(p, lanes(u0), lanes(g0), &mut worker.dots);
         }
         let b3 = c.bias(2)[0];
         for (t, dot) in worker.dots.iter().enumerate() {
@@ -418,12 +442,13 @@ impl<T: Real> Shared<'_, T> {
     }
 }
 
-/// Lanes of the second layer's `u` and `g` that one pass of the sweep keeps in registers.
+/// Lanes of the second layer's `u` and `g` in one lane block; a pass of the sweep keeps one or
+/// two blocks in registers.
 const SWEEP_LANES: usize = 32;
 
 /// Partial sums per bin of the last layer's dot product, each lane a fixed residue of the unit
-/// index (a fixed order, so the result is deterministic).
-const DOT_LANES: usize = 8;
+/// index (a fixed order, so the result is deterministic): one AVX-512 register, two AVX2 ones.
+const DOT_LANES: usize = 16;
 
 /// The switching units of one side of a sweep, grouped by the step at which they switch, with
 /// their corrections of `u` and `g` (`worker.deltas` holds the side's `δ` per step, `z` and `w`
@@ -464,42 +489,44 @@ fn switch_events<T: Real>(z: &[T], w: &[T], worker: &mut WorkerScratch<T>) {
         }
     }
     // Grouped by step (a counting sort, units ascending inside a step).
-    worker.bin_starts.clear();
-    worker.bin_starts.resize(steps + 1, 0);
+    worker.step_events.clear();
+    worker.step_events.resize(steps + 1, 0);
     for &f in &worker.first_step {
-        worker.bin_starts[f as usize + 1] += 1;
+        worker.step_events[f as usize] += 1;
     }
-    for t in 0..steps {
-        worker.bin_starts[t + 1] += worker.bin_starts[t];
-    }
+    // `cursor[t]`: where step `t`'s events start.
     worker.cursor.clear();
-    worker.cursor.extend_from_slice(&worker.bin_starts[..steps]);
+    let mut at = 0;
+    for &count in &worker.step_events {
+        worker.cursor.push(at);
+        at += count;
+    }
     worker.events.resize(switching, 0);
+    worker.event_steps.resize(switching, 0);
     for (&i, &f) in worker.switching.iter().zip(&worker.first_step) {
         let e = &mut worker.cursor[f as usize];
         worker.events[*e] = i;
+        worker.event_steps[*e] = f;
         *e += 1;
     }
     // The change each switching unit makes: `u` gains `h_after − h_before` minus the slope term
     // already added for a unit that was active, and `g` loses or gains the unit's slope.
-    worker.changes.resize(switching, [zero; 2]);
-    for t in 0..steps {
+    worker.changes.clear();
+    for (&i, &f) in worker.events.iter().zip(&worker.event_steps) {
+        let t = f as usize;
         let before_d = if t == 0 { zero } else { d[t - 1] };
         let step = d[t] - before_d;
-        for e in worker.bin_starts[t]..worker.bin_starts[t + 1] {
-            let i = worker.events[e];
-            let before = z[i] + w[i] * before_d;
-            let after = z[i] + w[i] * d[t];
-            let was_on = before > zero;
-            let h_before = if before < zero { zero } else { before };
-            let h_after = if after < zero { zero } else { after };
-            let correction = h_after - h_before - if was_on { w[i] * step } else { zero };
-            worker.changes[e] = [correction, if was_on { -w[i] } else { w[i] }];
-        }
+        let before = z[i] + w[i] * before_d;
+        let after = z[i] + w[i] * d[t];
+        let was_on = before > zero;
+        let h_before = if before < zero { zero } else { before };
+        let h_after = if after < zero { zero } else { after };
+        let correction = h_after - h_before - if was_on { w[i] * step } else { zero };
+        worker.changes.push([correction, if was_on { -w[i] } else { w[i] }]);
     }
 }
 
-/// Blocks of eight lanes that one pass of the sweep keeps in registers.
+/// Blocks of [`DOT_LANES`] lanes in a lane block.
 const BLOCKS: usize = SWEEP_LANES / DOT_LANES;
 
 /// [`SWEEP_LANES`] lanes of a vector, as the sweep's registers hold them.
@@ -515,34 +542,47 @@ struct Side<'a, T: Real> {
 }
 
 impl<T: Real> Side<'_, T> {
-    /// Pass `p`'s lanes of `u` and `g` through every step, held in registers; adds each step's
-    /// `relu(u)·w₃` over those lanes to its partial sums.
+    /// The lane blocks `p..p + GROUP` of `u` and `g` through every step, held in registers; adds
+    /// each step's `relu(u)·w₃` over those lanes to its partial sums.
     #[inline(always)]
-    fn sweep_lanes<const FUSED: bool>(&self, p: usize, mut u: Lanes<T>, mut g: Lanes<T>, dots: &mut [[T; DOT_LANES]]) {
+    fn sweep_lanes<const FUSED: bool, const GROUP: usize>(
+        &self,
+        p: usize,
+        mut u: [Lanes<T>; GROUP],
+        mut g: [Lanes<T>; GROUP],
+        dots: &mut [[T; DOT_LANES]],
+    ) {
         let mul_add = |a: T, b: T, c: T| if FUSED { a.fused_mul_add(b, c) } else { a * b + c };
         let zero = T::zero_impl();
-        let w3 = self.w3[p];
+        let lane_blocks = self.w3.len();
+        let w3: [Lanes<T>; GROUP] = self.w3[p..p + GROUP].try_into().expect("a group of lane blocks");
         let mut events = self.units.iter().zip(self.changes);
         for (&(step, count), dot) in self.steps.iter().zip(dots) {
-            for k in 0..BLOCKS {
-                for q in 0..DOT_LANES {
-                    u[k][q] = mul_add(step, g[k][q], u[k][q]);
+            for b in 0..GROUP {
+                for k in 0..BLOCKS {
+                    for q in 0..DOT_LANES {
+                        u[b][k][q] = mul_add(step, g[b][k][q], u[b][k][q]);
+                    }
                 }
             }
             for (&unit, &[correction, sign]) in events.by_ref().take(count) {
-                let col = &self.w2t[unit * self.w3.len() + p];
-                for k in 0..BLOCKS {
-                    for q in 0..DOT_LANES {
-                        u[k][q] = mul_add(col[k][q], correction, u[k][q]);
-                        g[k][q] = mul_add(col[k][q], sign, g[k][q]);
+                let col = &self.w2t[unit * lane_blocks + p..][..GROUP];
+                for b in 0..GROUP {
+                    for k in 0..BLOCKS {
+                        for q in 0..DOT_LANES {
+                            u[b][k][q] = mul_add(col[b][k][q], correction, u[b][k][q]);
+                            g[b][k][q] = mul_add(col[b][k][q], sign, g[b][k][q]);
+                        }
                     }
                 }
             }
             let mut sum = *dot;
-            for k in 0..BLOCKS {
-                for q in 0..DOT_LANES {
-                    let h = if u[k][q] < zero { zero } else { u[k][q] };
-                    sum[q] = mul_add(h, w3[k][q], sum[q]);
+            for b in 0..GROUP {
+                for k in 0..BLOCKS {
+                    for q in 0..DOT_LANES {
+                        let h = if u[b][k][q] < zero { zero } else { u[b][k][q] };
+                        sum[q] = mul_add(h, w3[b][k][q], sum[q]);
+                    }
                 }
             }
             *dot = sum;
