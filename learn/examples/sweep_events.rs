@@ -7,11 +7,13 @@
 //! sweep is then timed with the critic's action columns `W_a` scaled by 0, ½, 1 and 2, which moves
 //! the switching count and nothing else of the sweep's work (the same product, bins and steps).
 //!
-//! Run: `cargo run --release -p d2pc-learn --example sweep_events -- <run_dir>...`
+//! Run: `cargo run --release -p d2pc-learn --example sweep_events -- [--isa avx512|avx2|baseline] <run_dir>...`
+//! (`--isa` runs that vector code instead of the CPU's widest).
 
 use faer::{MatRef, Par};
 use learn::nn::{critic_on_coordinate_variants, Activation, Mlp, VariantScratch};
 use learn::rng::seeded;
+use learn::vector_isa::VectorIsa;
 use rand::Rng;
 use std::path::Path;
 use std::time::Instant;
@@ -82,10 +84,11 @@ fn unit_counts(critic: &Mlp<f32>, states: &[f32], actions: &[f32], s_dim: usize,
 }
 
 /// The fastest of 15 calls of the sweep, in milliseconds.
-fn sweep_ms(critic: &Mlp<f32>, states: &[f32], actions: &[f32], s_dim: usize, m: usize, bins: &[f32]) -> f64 {
+fn sweep_ms(critic: &Mlp<f32>, states: &[f32], actions: &[f32], s_dim: usize, m: usize, bins: &[f32], isa: Option<VectorIsa>) -> f64 {
     let sv = MatRef::from_column_major_slice(states, s_dim, BATCH);
     let av = MatRef::from_column_major_slice(actions, m, BATCH);
-    let (mut out, mut scratch) = (vec![0.0f32; BATCH * m * BINS], VariantScratch::new());
+    let mut out = vec![0.0f32; BATCH * m * BINS];
+    let mut scratch = isa.map_or_else(VariantScratch::new, VariantScratch::with_isa);
     critic_on_coordinate_variants(critic, sv, av, bins, &mut out, &mut scratch, Par::Seq);
     (0..15)
         .map(|_| {
@@ -97,9 +100,29 @@ fn sweep_ms(critic: &Mlp<f32>, states: &[f32], actions: &[f32], s_dim: usize, m:
 }
 
 fn main() {
-    let runs: Vec<String> = std::env::args().skip(1).collect();
+    let mut runs: Vec<String> = std::env::args().skip(1).collect();
+    let usage = "usage: sweep_events [--isa avx512|avx2|baseline] <run_dir>...  (directories written by `d2pc train`)";
+    let isa = if runs.first().is_some_and(|a| a == "--isa") {
+        let isa = match runs.get(1).map(String::as_str) {
+            Some("avx512") => VectorIsa::Avx512,
+            Some("avx2") => VectorIsa::Avx2Fma,
+            Some("baseline") => VectorIsa::Baseline,
+            other => {
+                eprintln!("--isa takes avx512, avx2 or baseline, not {other:?}\n{usage}");
+                std::process::exit(2);
+            }
+        };
+        if !learn::vector_isa::supports(isa) {
+            eprintln!("this CPU cannot run the {isa:?} code");
+            std::process::exit(2);
+        }
+        runs.drain(..2);
+        Some(isa)
+    } else {
+        None
+    };
     if runs.is_empty() {
-        eprintln!("usage: sweep_events <run_dir>...  (directories written by `d2pc train`)");
+        eprintln!("{usage}");
         std::process::exit(2);
     }
     let bins: Vec<f32> = (0..BINS).map(|k| -1.0 + (2 * k + 1) as f32 / BINS as f32).collect();
@@ -124,7 +147,7 @@ fn main() {
                 }
             }
             let (_, e) = unit_counts(&scaled, &states, &actions, s_dim, m, &bins);
-            let ms = sweep_ms(&scaled, &states, &actions, s_dim, m, &bins);
+            let ms = sweep_ms(&scaled, &states, &actions, s_dim, m, &bins, isa);
             cells.push(format!("{ms:.2} ({e:.1})"));
             points.push((e, ms));
         }

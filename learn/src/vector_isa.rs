@@ -19,23 +19,23 @@ pub enum VectorIsa {
 
 /// The widest of [`VectorIsa`] this CPU supports.
 pub fn widest() -> VectorIsa {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            return VectorIsa::Avx512;
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-            return VectorIsa::Avx2Fma;
-        }
-    }
-    VectorIsa::Baseline
+    [VectorIsa::Avx512, VectorIsa::Avx2Fma].into_iter().find(|&isa| supports(isa)).unwrap_or(VectorIsa::Baseline)
 }
 
-/// Whether this CPU can run `isa`'s variants.
+/// Whether this CPU has every feature `isa`'s variants are compiled with (the AVX-512 ones enable
+/// AVX2 and FMA too).
 pub fn supports(isa: VectorIsa) -> bool {
-    match isa {
-        VectorIsa::Baseline => true,
-        VectorIsa::Avx2Fma => matches!(widest(), VectorIsa::Avx2Fma | VectorIsa::Avx512),
-        VectorIsa::Avx512 => widest() == VectorIsa::Avx512,
+    #[cfg(target_arch = "x86_64")]
+    {
+        let avx2_fma = std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma");
+        match isa {
+            VectorIsa::Baseline => true,
+            VectorIsa::Avx2Fma => avx2_fma,
+            VectorIsa::Avx512 => avx2_fma && std::arch::is_x86_feature_detected!("avx512f"),
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        isa == VectorIsa::Baseline
     }
 }

@@ -91,7 +91,7 @@ fn fast_path_equals_plain_across_chunks_and_threads() {
 #[test]
 fn avx2_and_avx512_give_the_same_bits() {
     if !supports(VectorIsa::Avx512) {
-        println!("this CPU has no AVX-512: nothing to compare");
+        eprintln!("this CPU has no AVX-512: AVX2 and AVX-512 not compared");
         return;
     }
     let mut r = rng(5);

@@ -207,8 +207,8 @@ impl<T: Real> Shared<'_, T> {
     /// has them (chosen at run time, so the binary stays portable), and for baseline x86-64.
     fn sweep_states(&self, range: std::ops::Range<usize>, out: &mut [T], worker: &mut WorkerScratch<T>) {
         match self.isa {
-            // SAFETY: `widest` reported, or `with_isa` checked, the features each variant is
-            // compiled with.
+            // SAFETY: `supports` (through `widest` or `with_isa`) found every feature each variant
+            // is compiled with.
             #[cfg(target_arch = "x86_64")]
             VectorIsa::Avx512 => unsafe { self.sweep_states_avx512(range, out, worker) },
             #[cfg(target_arch = "x86_64")]
@@ -231,8 +231,8 @@ impl<T: Real> Shared<'_, T> {
 
     /// The sweep; `FUSED` selects fused multiply-adds (only where the code has hardware FMA), and
     /// a pass holds `GROUP` lane blocks in registers (two where there are 32 vector registers of
-    /// 16 lanes, so that each step has twice the independent chains over the fused multiply-add's
-    /// latency). The partial sums take the units in the same order whatever `GROUP`, so AVX2 and
+    /// 16 f32 lanes, so that each step has twice the independent chains over the fused
+    /// multiply-add's latency). The partial sums take the units in the same order whatever `GROUP`, so AVX2 and
     /// AVX-512 give the same bits.
     ///
     /// Every dimension's sweep starts at the base action itself (`δ = 0`), which is the same point
@@ -447,7 +447,8 @@ impl<T: Real> Shared<'_, T> {
 const SWEEP_LANES: usize = 32;
 
 /// Partial sums per bin of the last layer's dot product, each lane a fixed residue of the unit
-/// index (a fixed order, so the result is deterministic): one AVX-512 register, two AVX2 ones.
+/// index (a fixed order, so the result is deterministic): for f32, one AVX-512 register, two
+/// AVX2 ones.
 const DOT_LANES: usize = 16;
 
 /// The switching units of one side of a sweep, grouped by the step at which they switch, with
@@ -490,7 +491,7 @@ fn switch_events<T: Real>(z: &[T], w: &[T], worker: &mut WorkerScratch<T>) {
     }
     // Grouped by step (a counting sort, units ascending inside a step).
     worker.step_events.clear();
-    worker.step_events.resize(steps + 1, 0);
+    worker.step_events.resize(steps, 0);
     for &f in &worker.first_step {
         worker.step_events[f as usize] += 1;
     }

@@ -24,7 +24,7 @@ pub fn matmul<T: Real>(dst: MatMut<'_, T>, accum: Accum, lhs: MatRef<'_, T>, rhs
         Par::Seq => 1,
         Par::Rayon(n) => n.get(),
     };
-    if threads >= 2 && dst.nrows() * dst.ncols() * lhs.ncols() >= SPLIT_MIN_MACS {
+    if threads >= 2 && dst.nrows().saturating_mul(dst.ncols()).saturating_mul(lhs.ncols()) >= SPLIT_MIN_MACS {
         split_product(dst, accum, lhs, rhs, alpha, threads);
     } else {
         sequential_product(dst, accum, lhs, rhs, alpha);
@@ -82,11 +82,13 @@ mod tests {
     use super::*;
     use faer::Mat;
 
-    /// A product split over threads (along columns, and along rows where `dst` is tall) gives the
-    /// sequential product's bits: each block is the same sequence of multiply-adds per element.
+    /// A product split over threads (along columns, along rows where `dst` is tall, over uneven
+    /// numbers of blocks) gives the sequential product's bits: each block is the same sequence of
+    /// multiply-adds per element.
     #[test]
     fn split_products_equal_the_sequential_one() {
-        for (rows, inner, cols) in [(256, 256, 256), (512, 64, 128), (96, 300, 200)] {
+        let shapes = [(256, 256, 256), (512, 64, 128), (96, 300, 200), (2048, 48, 64)];
+        for ((rows, inner, cols), threads) in shapes.into_iter().flat_map(|shape| [2, 3, 4].map(|t| (shape, t))) {
             assert!(rows * inner * cols >= SPLIT_MIN_MACS, "{rows}×{inner}×{cols} would not be split");
             let lhs = Mat::<f32>::from_fn(rows, inner, |i, j| ((i * 7 + j * 13) % 29) as f32 / 29.0 - 0.5);
             let rhs = Mat::<f32>::from_fn(inner, cols, |i, j| ((i * 11 + j * 5) % 31) as f32 / 31.0 - 0.5);
@@ -95,12 +97,12 @@ mod tests {
                 matmul(dst.as_mut(), Accum::Add, lhs.as_ref(), rhs.as_ref(), 0.5, par);
                 dst
             };
-            let (seq, split) = (product(Par::Seq), product(Par::rayon(2)));
+            let (seq, split) = (product(Par::Seq), product(Par::rayon(threads)));
             let differing = (0..cols)
                 .flat_map(|j| (0..rows).map(move |i| (i, j)))
                 .filter(|&(i, j)| seq[(i, j)].to_bits() != split[(i, j)].to_bits())
                 .count();
-            assert_eq!(differing, 0, "{rows}×{inner}×{cols}: {differing} values differ between the sequential and the split product");
+            assert_eq!(differing, 0, "{rows}×{inner}×{cols} over {threads} threads: {differing} values differ from the sequential product");
         }
     }
 }
