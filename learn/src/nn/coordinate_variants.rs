@@ -232,8 +232,8 @@ impl<T: Real> Shared<'_, T> {
     /// The sweep; `FUSED` selects fused multiply-adds (only where the code has hardware FMA), and
     /// a pass holds `GROUP` lane blocks in registers (two where there are 32 vector registers of
     /// 16 f32 lanes, so that each step has twice the independent chains over the fused
-    /// multiply-add's latency). The partial sums take the units in the same order whatever `GROUP`, so AVX2 and
-    /// AVX-512 give the same bits.
+    /// multiply-add's latency). The partial sums take the units in the same order whatever
+    /// `GROUP`, so AVX2 and AVX-512 give the same bits.
     ///
     /// Every dimension's sweep starts at the base action itself (`δ = 0`), which is the same point
     /// for all `M` dimensions of a state: `W₂ h(ã)` is one column per state, and with the `M`
