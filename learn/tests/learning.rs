@@ -86,3 +86,43 @@ fn training_is_deterministic() {
         assert_eq!(train(algo, 50).to_bits(), train(algo, 50).to_bits(), "{algo:?}");
     }
 }
+
+/// At the paper's sizes (256-256 networks, batch 256; Walker2d's 17 observations and 6 actions)
+/// with two threads, where the products are split over the threads and the twin critics run side
+/// by side, the same seed still gives the same networks, bit for bit (and it prints whether they
+/// are one thread's too).
+#[test]
+fn training_on_two_threads_is_deterministic() {
+    let (obs_dim, act_dim) = (17, 6);
+    let networks_after_four_updates = |algo: AlgoId, threads: usize| -> Vec<u32> {
+        let mut rng = seeded(7);
+        let mut cfg = AlgoConfig::for_task(algo, "walker2d");
+        cfg.common_mut().threads = threads;
+        let mut agent = cfg.build(obs_dim, act_dim, &mut rng).unwrap();
+        let mut buf = ReplayBuffer::new(obs_dim, act_dim, 1_000).unwrap();
+        for _ in 0..600 {
+            let obs: Vec<f32> = (0..obs_dim).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let a: Vec<f32> = (0..act_dim).map(|_| rng.random_range(-1.0..1.0)).collect();
+            buf.push(&obs, &a, rng.random_range(-1.0..1.0), &obs, false).unwrap();
+        }
+        let mut batch = Batch::default();
+        for step in 0..4 {
+            agent.on_env_step(step);
+            buf.sample_into(256, &mut rng, &mut batch);
+            agent.update(&batch, &mut rng).unwrap();
+        }
+        // Every parameter of every network, online and target.
+        agent
+            .nets()
+            .iter()
+            .flat_map(|(_, n)| n.net.params().iter().chain(n.target.iter().flat_map(|t| t.params())))
+            .map(|x| x.to_bits())
+            .collect()
+    };
+    for algo in [AlgoId::Sd2pc, AlgoId::Sac] {
+        let two = networks_after_four_updates(algo, 2);
+        assert!(two == networks_after_four_updates(algo, 2), "{algo:?}: two runs on two threads differ");
+        let one = networks_after_four_updates(algo, 1);
+        println!("{algo:?}: {} parameters; two threads {} one", two.len(), if two == one { "agree with" } else { "differ from" });
+    }
+}
