@@ -4,11 +4,11 @@
 `sim/tests/native_stability.rs` compares the median, over its runs, of the lowest point any
 floor-colliding geom reaches under 10 000 control steps of saturated actions (the reset state and
 copies moved by 1e-15·N(0, 1)) with MuJoCo's median of its runs in `tests/golden/` (five, or 25
-where the five spread). The
-tasks are chaotic, so each run is a sample of a spread. This script runs MuJoCo `--runs` times the
-same way (`saturated` of `scripts/mujoco_reference.py`, exactly `--runs` runs: run k is the
-golden's run k where the golden has one) and prints the lows, the medians of the disjoint groups of five, and the median of all:
-the noise floor of the test's statistic in MuJoCo itself.
+where the five spread). The tasks are chaotic, so each run is a sample of a spread. This script
+runs MuJoCo `--runs` times the same way (`saturated` of `scripts/mujoco_reference.py`, exactly
+`--runs` runs: run k is the golden's run k where the golden has one) and prints the lows, the
+medians of the disjoint groups of five, and the median of all: the noise floor of the test's
+statistic in MuJoCo itself.
 
 Versions are pinned in `scripts/requirements.txt`. From the repository root:
     python scripts/saturated_spread.py [--tasks half_cheetah,walker2d] [--runs 25] [--pattern alternating]

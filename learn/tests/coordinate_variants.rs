@@ -42,9 +42,9 @@ fn every_isa() -> Vec<VariantScratch<f32>> {
         .collect()
 }
 
-/// The largest difference between the fast path (every vector code this CPU runs, and the
-/// baseline code other CPUs run) and the plain evaluation, relative to the values' scale (at
-/// least 1), and the row where it is.
+/// The largest difference between the fast path (every vector code this CPU runs, the baseline
+/// code of CPUs without AVX2 included) and the plain evaluation, relative to the values' scale
+/// (at least 1), and the row where it is.
 fn worst_difference(critic: &Mlp<f32>, sv: MatRef<'_, f32>, av: MatRef<'_, f32>, bins: &[f32]) -> (f32, usize) {
     let rows = sv.ncols() * av.nrows() * bins.len();
     let mut plain = vec![0.0f32; rows];

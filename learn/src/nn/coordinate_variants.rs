@@ -52,10 +52,9 @@ struct WorkerScratch<T: Real> {
     switch_w: Vec<T>,
     first_step: Vec<u32>,
     /// The switching units ordered by the step at which they switch (ascending units within a
-    /// step), those steps, their changes of `u` and `g` (the correction and the slope, per
-    /// event), and the number of events per step.
+    /// step), their changes of `u` and `g` (the correction and the slope, per event), the number
+    /// of events per step, and where each step's events go while they are placed.
     events: Vec<usize>,
-    event_steps: Vec<u32>,
     changes: Vec<[T; 2]>,
     step_events: Vec<usize>,
     cursor: Vec<usize>,
@@ -380,8 +379,7 @@ impl<T: Real> Shared<'_, T> {
         let side = Side { steps: &worker.steps, units: &worker.events, changes: &worker.changes, w2t: &worker.w2t, w3: &worker.w3 };
         let (u0, g0) = worker.cur.split_at(lane_blocks);
         for p in (0..lane_blocks).step_by(GROUP) {
-            let lanes = |v: &[Lanes<T>]| -> [Lanes<T>; GROUP] { v[p..p + GROUP].try_into().expect("a group of lane blocks") };
-            side.sweep_lanes::<FUSED, GROUP>(p, lanes(u0), lanes(g0), &mut worker.dots);
+            side.sweep_lanes::<FUSED, GROUP>(p, lane_group(u0, p), lane_group(g0, p), &mut worker.dots);
         }
         let b3 = c.bias(2)[0];
         for (t, dot) in worker.dots.iter().enumerate() {
@@ -502,28 +500,23 @@ fn switch_events<T: Real>(z: &[T], w: &[T], worker: &mut WorkerScratch<T>) {
         worker.cursor.push(at);
         at += count;
     }
-    worker.events.resize(switching, 0);
-    worker.event_steps.resize(switching, 0);
-    for (&i, &f) in worker.switching.iter().zip(&worker.first_step) {
-        let e = &mut worker.cursor[f as usize];
-        worker.events[*e] = i;
-        worker.event_steps[*e] = f;
-        *e += 1;
-    }
-    // The change each switching unit makes: `u` gains `h_after − h_before` minus the slope term
+    // Each placed with the change it makes: `u` gains `h_after − h_before` minus the slope term
     // already added for a unit that was active, and `g` loses or gains the unit's slope.
-    worker.changes.clear();
-    for (&i, &f) in worker.events.iter().zip(&worker.event_steps) {
+    worker.events.resize(switching, 0);
+    worker.changes.resize(switching, [zero; 2]);
+    for ((&i, &f), (&zi, &wi)) in worker.switching.iter().zip(&worker.first_step).zip(worker.switch_z.iter().zip(&worker.switch_w)) {
         let t = f as usize;
         let before_d = if t == 0 { zero } else { d[t - 1] };
-        let step = d[t] - before_d;
-        let before = z[i] + w[i] * before_d;
-        let after = z[i] + w[i] * d[t];
+        let before = zi + wi * before_d;
+        let after = zi + wi * d[t];
         let was_on = before > zero;
         let h_before = if before < zero { zero } else { before };
         let h_after = if after < zero { zero } else { after };
-        let correction = h_after - h_before - if was_on { w[i] * step } else { zero };
-        worker.changes.push([correction, if was_on { -w[i] } else { w[i] }]);
+        let correction = h_after - h_before - if was_on { wi * (d[t] - before_d) } else { zero };
+        let e = &mut worker.cursor[t];
+        worker.events[*e] = i;
+        worker.changes[*e] = [correction, if was_on { -wi } else { wi }];
+        *e += 1;
     }
 }
 
@@ -532,6 +525,12 @@ const BLOCKS: usize = SWEEP_LANES / DOT_LANES;
 
 /// [`SWEEP_LANES`] lanes of a vector, as the sweep's registers hold them.
 type Lanes<T> = [[T; DOT_LANES]; BLOCKS];
+
+/// The lane blocks `p..p + GROUP` of `v`, copied (for registers).
+#[inline(always)]
+fn lane_group<T: Real, const GROUP: usize>(v: &[Lanes<T>], p: usize) -> [Lanes<T>; GROUP] {
+    v[p..p + GROUP].try_into().expect("a group of lane blocks")
+}
 
 /// What one side of a sweep reads while it walks its bins.
 struct Side<'a, T: Real> {
@@ -556,7 +555,7 @@ impl<T: Real> Side<'_, T> {
         let mul_add = |a: T, b: T, c: T| if FUSED { a.fused_mul_add(b, c) } else { a * b + c };
         let zero = T::zero_impl();
         let lane_blocks = self.w3.len();
-        let w3: [Lanes<T>; GROUP] = self.w3[p..p + GROUP].try_into().expect("a group of lane blocks");
+        let w3: [Lanes<T>; GROUP] = lane_group(self.w3, p);
         let mut events = self.units.iter().zip(self.changes);
         for (&(step, count), dot) in self.steps.iter().zip(dots) {
             for b in 0..GROUP {
